@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcgal-demo
   gnuplot-nox
+  libdraco-dev
 )
 
 missing=()
