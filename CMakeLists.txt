@@ -20,6 +20,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
+find_package(draco REQUIRED)
 
 add_compile_options(-Wall -Wextra)
 if(SRWAVE_WERROR)
@@ -98,13 +99,12 @@ target_include_directories(srwave_patch PRIVATE src)
 target_link_libraries(srwave_patch PUBLIC srwave_wavelet)
 
 # Codec: embedded entropy coding of coefficient streams (docs/codec.md).
-add_library(srwave_codec
-  src/codec/arithmetic_coder.cpp
-  src/codec/bitplane_coder.cpp
-  src/codec/coefficient_tree.cpp
-  src/codec/container.cpp)
+# Codec: entropy coding, base mesh (Draco), container, rate allocation (docs/codec.md). Every
+# src/codec/*.cpp belongs to it.
+file(GLOB SRWAVE_CODEC_SOURCES CONFIGURE_DEPENDS src/codec/*.cpp)
+add_library(srwave_codec ${SRWAVE_CODEC_SOURCES})
 target_include_directories(srwave_codec PRIVATE src)
-target_link_libraries(srwave_codec PUBLIC srwave_patch)
+target_link_libraries(srwave_codec PUBLIC srwave_patch srwave_segment srwave_metrics PRIVATE draco::draco TBB::tbb)
 
 add_library(srwave INTERFACE)
 target_link_libraries(srwave INTERFACE srwave_wavelet srwave_patch srwave_codec srwave_segment srwave_metrics srwave_remesh)
