@@ -72,6 +72,7 @@ add_library(srwave_wavelet
   src/wavelet/stencil_rules.cpp
   src/wavelet/lifting.cpp
   src/wavelet/local_frame.cpp
+  src/wavelet/synthesis_gain.cpp
   src/wavelet/coefficient_file.cpp)
 target_include_directories(srwave_wavelet PRIVATE src)
 target_link_libraries(srwave_wavelet PUBLIC srwave_hierarchy TBB::tbb)

@@ -3,7 +3,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "codec_cli.h"
 #include "commands.h"
+#include "srwave/file_util.h"
 #include "srwave/hierarchy.h"
 #include "srwave/mesh_io.h"
 #include "srwave/topology.h"
@@ -17,6 +19,7 @@ struct InfoOptions {
 };
 
 int run_info(const InfoOptions& o) {
+  if (file_extension(o.input) == "srw") return run_srw_info(o.input, o.json);
   auto mesh = read_mesh(o.input);
   if (!mesh) return report_error(mesh.error());
   const TriMesh& m = *mesh;
@@ -112,8 +115,11 @@ int run_info(const InfoOptions& o) {
 void add_info_command(CLI::App& app, CommandList& commands) {
   auto options = std::make_shared<InfoOptions>();
   CLI::App* sub = app.add_subcommand(
-      "info", "Size, topology, bounding box, defects and subdivision connectivity of a mesh");
-  sub->add_option("mesh", options->input, "Mesh file (OFF, OBJ, PLY, STL)")->required();
+      "info",
+      "Size, topology, bounding box, defects and subdivision connectivity of a mesh; header, "
+      "patches, streams and truncation points of a .srw file");
+  sub->add_option("mesh", options->input, "Mesh file (OFF, OBJ, PLY, STL) or .srw file")
+      ->required();
   sub->add_flag("--json", options->json, "Print JSON");
   commands.push_back({sub, [options] { return run_info(*options); }});
 }

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "codec_cli.h"
 #include "commands.h"
 #include "srwave/mesh_io.h"
 #include "srwave/remesh.h"
@@ -23,10 +24,6 @@ struct RemeshArgs {
   int threads = 0;
   bool json = false, no_flips = false, no_evaluate = false;
 };
-
-nlohmann::json finite_or_null(double x) {
-  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
-}
 
 nlohmann::json angles_json(const AngleStatistics& a) {
   return {{"min_degrees", a.min_degrees},

@@ -34,5 +34,7 @@ void add_msdm_command(CLI::App& app, CommandList& commands);
 void add_remesh_command(CLI::App& app, CommandList& commands);
 void add_segment_command(CLI::App& app, CommandList& commands);
 void add_experiment_command(CLI::App& app, CommandList& commands);
+void add_encode_command(CLI::App& app, CommandList& commands);
+void add_decode_command(CLI::App& app, CommandList& commands);
 
 }  // namespace srwave::cli

@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
   add_remesh_command(app, commands);
   add_segment_command(app, commands);
   add_experiment_command(app, commands);
+  add_encode_command(app, commands);
+  add_decode_command(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -16,10 +16,11 @@
 namespace srwave {
 
 enum class ChunkType : uint8_t {
-  kHeader = 1,        // what the file holds (levels, options): the codec's own header
-  kBaseMesh = 2,      // the coarsest level, lossless
-  kSegmentation = 3,  // patches and clusters of a coarse level, border rule
-  kCoefficients = 4,  // a part (pass or plane group) of one coefficient stream
+  kHeader = 1,          // what the file holds (levels, options): the codec's own header
+  kBaseMesh = 2,        // the coarsest level, lossless
+  kSegmentation = 3,    // patches and clusters of a coarse level, border rule
+  kCoefficients = 4,    // a part (quality layer) of one coefficient stream
+  kRateDistortion = 5,  // version 2: the encoder's distortion estimate after each part
 };
 bool is_known_chunk_type(uint8_t type);
 
@@ -51,6 +52,7 @@ struct ChunkView {
 };
 
 struct ContainerView {
+  uint16_t version = 0;
   std::vector<ChunkView> chunks;
   bool truncated = false;  // the file ends before its last chunk does
   uint64_t full_size = 0;  // size of the complete file

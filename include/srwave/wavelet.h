@@ -104,6 +104,13 @@ inline Vec3d from_local(const LocalFrame& f, const Vec3d& l) {
   return l.x * f.normal + l.y * f.tangent + l.z * f.bitangent;
 }
 
+// Energy in the finest mesh of a unit coefficient followed by `later_levels` Butterfly synthesis
+// steps on a regular mesh (valence 6 everywhere): result[L] for L = 0..later_levels, result[0]
+// = 1. docs/codec.md lists the values; the codec stores its weights in the file.
+std::vector<double> measure_butterfly_synthesis_gains(int later_levels);
+// The same from a table (extrapolated by 4 per level past it): what the encoder uses.
+double butterfly_synthesis_gain(int later_levels);
+
 // Per-level statistics of the coefficients in `data` (after analysis).
 struct LevelStatistics {
   int level = 0;

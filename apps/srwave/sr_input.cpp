@@ -1,0 +1,66 @@
+// Loading an SR mesh, remeshing it first when it is irregular (sr_input.h).
+#include "sr_input.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "srwave/mesh_io.h"
+#include "srwave/topology.h"
+
+namespace srwave::cli {
+
+Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options) {
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  SrInput in;
+  auto t = Clock::now();
+  auto mesh = read_mesh(path);
+  if (!mesh) return mesh.error();
+  in.original = std::move(mesh.value());
+  in.seconds_read = since(t);
+  t = Clock::now();
+  auto detected = detect_hierarchy(in.original, {}, path);
+  in.seconds_detect = since(t);
+  if (detected) {
+    in.hierarchy = std::move(detected->hierarchy);
+    in.positions.resize(in.hierarchy.total_vertex_count());
+    for (uint32_t v = 0; v < in.positions.size(); ++v)
+      in.positions[v] = in.original.positions[detected->input_vertex[v]];
+    return in;
+  }
+  if (detected.error().code != ErrorCode::kNotSemiRegular) return detected.error();
+  const TopologyReport topology =
+      analyze_topology(in.original.triangles, static_cast<uint32_t>(in.original.vertex_count()));
+  if (!topology.manifold || !topology.oriented)
+    return make_error(ErrorCode::kNonManifold,
+                      fmt::format("{}: not semi-regular, and cannot be remeshed: non-manifold or "
+                                  "non-oriented ({} non-manifold edge(s), {} non-manifold "
+                                  "vertex(es), {} misoriented edge(s))",
+                                  path, topology.non_manifold_edges, topology.non_manifold_vertices,
+                                  topology.misoriented_edges));
+  const bool tty = isatty(STDERR_FILENO);
+  if (tty && !options.progress)
+    options.progress = [](const char* stage, double f) {
+      constexpr int kWidth = 30;
+      const int filled = static_cast<int>(f * kWidth + 0.5);
+      std::fprintf(stderr, "\r[%-*s] %3d%% remesh: %-14s", kWidth, std::string(filled, '#').c_str(),
+                   static_cast<int>(100 * f + 0.5), stage);
+      std::fflush(stderr);
+    };
+  t = Clock::now();
+  auto remeshed = remesh(in.original, options, path);
+  if (tty) std::fprintf(stderr, "\r%*s\r", 70, "");
+  if (!remeshed) return remeshed.error();
+  in.seconds_remesh = since(t);
+  in.hierarchy = std::move(remeshed->hierarchy);
+  in.positions = std::move(remeshed->positions);
+  in.remeshed = true;
+  return in;
+}
+
+}  // namespace srwave::cli

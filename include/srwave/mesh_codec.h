@@ -1,0 +1,161 @@
+// The srwave mesh codec: an SR mesh in, a .srw file out, and back, progressively.
+//
+// Encoder: the base mesh is coded with Draco (its quantisation moves only the base vertices: the
+// wavelet coefficients are computed against the quantised base), the SR mesh is segmented by
+// roughness into patches of a coarse level c, transformed patch by patch with a border rule,
+// its coefficients are taken to local frames computed from the decoder's own reconstruction,
+// weighted per level by the synthesis gain and coded in one embedded bit-plane stream per patch
+// (plus a global stream for levels <= c and a border stream). A Lagrangian search picks where to
+// cut each stream so the file meets the budget with the least estimated distortion; the cut
+// streams are laid out in quality layers, so every prefix of the file decodes.
+//
+// docs/codec.md explains the design and the measurements, docs/format.md specifies the bytes.
+//
+// Based on: C. Roudet, "A region-based progressive coding of semi-regular 3D meshes for
+// view-dependent transmission", 2010 (patches, border rules, independent patch streams);
+// F. Payan, M. Antonini, "An efficient bit allocation for compressing normal meshes with an
+// error-driven quantization", CAGD 2005 (weighting each level by the synthesis gain of the
+// non-orthogonal Butterfly transform); D. Taubman, "EBCOT", IEEE TIP 2000 (post-compression
+// rate-distortion optimisation over truncation points, quality layers).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "srwave/hierarchy.h"
+#include "srwave/patch.h"
+#include "srwave/result.h"
+#include "srwave/segment.h"
+#include "srwave/vec3.h"
+
+namespace srwave {
+
+struct EncodeOptions {
+  BorderRule border = BorderRule::kPBSym;
+  SegmentOptions segment;  // level -1: automatic (J - 3, at least 0), clusters 2
+  // Quantisation floor: the finest level's step is q = bbox diagonal / 2^quantization_bits;
+  // coarser levels get q / w_j (w_j: synthesis gain weight). Everything is coded down to it.
+  int quantization_bits = 16;
+  int base_position_bits = 12;  // Draco quantisation of the base mesh (raised if vertices merge)
+  // Budgets (at most one): the file's size in bytes, or the smallest file whose PSNR against the
+  // SR input (vertex RMS, bbox-diagonal peak) reaches target_psnr. None: the whole stream.
+  uint64_t max_bytes = 0;
+  double target_psnr = 0;
+  int layers = 0;                       // quality layers; 0: automatic from the coded size
+  bool rd_table = true;                 // write the chunk of estimated distortions (`srwave info`)
+  uint32_t reference_vertex_count = 0;  // vertices of the user's original mesh (bits per vertex)
+  int threads = 0;                      // 0: all cores; results are the same for any count
+};
+
+// One coefficient stream of a file: the global levels, the patch borders, or one patch.
+struct StreamSummary {
+  uint32_t stream = 0;  // kGlobalStream, kBorderStream or a patch id
+  uint32_t entries = 0;
+  int cluster = -1;               // patches only
+  uint64_t coded_bytes = 0;       // bytes written to the file
+  uint64_t full_bytes = 0;        // bytes of the whole stream (encoder only)
+  double initial_distortion = 0;  // estimated weighted squared error with no data
+  double distortion = 0;          // estimated after the coded bytes
+};
+
+struct EncodedMesh {
+  std::string file;  // the .srw bytes
+  // The decoder's hierarchy (its base vertex and face order come from Draco) and what decoding
+  // the whole file gives, in that hierarchy's vertex order.
+  SrHierarchy hierarchy;
+  std::vector<Vec3d> reconstruction;
+  std::vector<Vec3d> sr_positions;     // the SR input in the same order (base vertices quantised)
+  std::vector<uint32_t> input_vertex;  // per vertex: the vertex id of the caller's hierarchy
+  uint32_t patch_count = 0;
+  int segmentation_level = 0;
+  double step = 0;
+  std::vector<double> level_weights;  // w_j, j = 1..J
+  uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0, coefficient_bytes = 0,
+           container_bytes = 0;  // container: magic, index and the distortion table
+  std::vector<StreamSummary> streams;
+  int layers = 0;
+  double estimated_distortion = 0;  // weighted squared error the cut streams leave
+  struct Seconds {
+    double base = 0, segment = 0, analyze = 0, entropy = 0, allocate = 0, total = 0;
+  } seconds;
+};
+
+// `positions` are the SR mesh's, in `hierarchy` order. Fails on non-finite positions, bad
+// options, a budget below the fixed part (header, base mesh, segmentation) or a target PSNR the
+// quantisation floor cannot reach.
+Result<EncodedMesh> encode_mesh(const SrHierarchy& hierarchy, std::span<const Vec3d> positions,
+                                const EncodeOptions& options = {});
+
+enum class UndecodedPrediction : uint8_t {
+  kButterfly,  // patches without data: the border rule's Butterfly prediction (zero details)
+  kMidpoint,   // canonical quadrisection (midpoints), the paper's "no prediction"
+};
+
+struct PatchBudget {
+  uint32_t patch = 0;
+  uint64_t bytes = UINT64_MAX;  // UINT64_MAX: all it has
+};
+
+struct DecodeOptions {
+  uint64_t max_bytes = UINT64_MAX;  // decode only this prefix of the file
+  // Per-patch byte budgets (patches not listed get default_patch_bytes). The global and the
+  // border streams are always decoded as far as the file goes.
+  std::vector<PatchBudget> patch_bytes;
+  uint64_t default_patch_bytes = UINT64_MAX;
+  UndecodedPrediction undecoded = UndecodedPrediction::kButterfly;
+  uint64_t max_faces = uint64_t{1} << 26;  // refuse files that would decode to more faces
+  int threads = 0;
+};
+
+struct DecodedMesh {
+  SrHierarchy hierarchy;
+  std::vector<Vec3d> positions;  // every level, hierarchy order
+  BorderRule border = BorderRule::kPBSym;
+  int segmentation_level = 0;
+  std::vector<uint32_t> face_patch;  // per face of the segmentation level
+  std::vector<uint8_t> patch_cluster;
+  std::vector<StreamSummary> streams;  // coded_bytes: bytes decoded
+  uint64_t bytes_used = 0;             // of the file prefix
+  bool truncated = false;              // the prefix ends before the file does
+  uint32_t reference_vertex_count = 0;
+  struct Seconds {
+    double parse = 0, entropy = 0, synthesis = 0, total = 0;
+  } seconds;
+
+  TriMesh mesh() const { return finest_mesh(hierarchy, positions); }
+};
+
+// Decodes a whole .srw file or any prefix of one that holds the header, the base mesh and the
+// segmentation. Never throws; damaged or hostile bytes give an error naming `name`.
+Result<DecodedMesh> decode_mesh(std::span<const uint8_t> file, const DecodeOptions& options = {},
+                                const std::string& name = "file");
+
+// What `srwave info` shows of a .srw file without decoding the coefficients.
+struct FileSummary {
+  uint16_t container_version = 0;
+  uint64_t file_bytes = 0;
+  int levels = 0;
+  uint32_t base_vertices = 0, base_faces = 0, vertices = 0, faces = 0;
+  uint32_t reference_vertex_count = 0;
+  BorderRule border = BorderRule::kPBSym;
+  int segmentation_level = 0;
+  uint32_t patch_count = 0;
+  int clusters = 0;
+  double step = 0;
+  std::vector<double> level_weights;
+  uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0;
+  std::vector<StreamSummary> streams;
+  struct Part {
+    uint32_t stream = 0;
+    uint16_t layer = 0;
+    uint64_t offset = 0, bytes = 0;
+    double distortion = -1;  // estimated after the part (-1: no distortion table)
+  };
+  std::vector<Part> parts;  // coefficient chunks in file order
+};
+Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file,
+                                        const std::string& name = "file");
+
+}  // namespace srwave

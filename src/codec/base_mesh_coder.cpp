@@ -1,0 +1,174 @@
+// Base mesh chunk: Draco coding and the map from the encoder's hierarchy to the decoder's.
+#include "codec/base_mesh_coder.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <unordered_map>
+
+#include "srwave/draco_mesh.h"
+
+namespace srwave::codec {
+namespace {
+
+struct FaceMatch {
+  uint32_t face;
+  uint8_t rotation;  // decoded corner k is corner (k + rotation) % 3 of the encoder's face
+};
+
+// Nearest encoder base vertex of every decoded vertex, through a hash grid of cell `cell`.
+// Fails when two decoded vertices pick the same one or one finds none within `cell`.
+Result<std::vector<uint32_t>> match_vertices(std::span<const Vec3d> original,
+                                             std::span<const Vec3d> decoded, double cell) {
+  auto key_of = [cell](const Vec3d& p, int dx, int dy, int dz) {
+    const auto c = [cell](double x, int d) {
+      return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / cell)) + d) & 0x1FFFFF;
+    };
+    return c(p.x, dx) | c(p.y, dy) << 21 | c(p.z, dz) << 42;
+  };
+  std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+  for (uint32_t i = 0; i < original.size(); ++i) grid[key_of(original[i], 0, 0, 0)].push_back(i);
+  std::vector<uint32_t> match(decoded.size(), UINT32_MAX);
+  std::vector<bool> taken(original.size(), false);
+  for (uint32_t i = 0; i < decoded.size(); ++i) {
+    double best = cell * cell;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          auto it = grid.find(key_of(decoded[i], dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (uint32_t o : it->second) {
+            const double d = squared_norm(original[o] - decoded[i]);
+            if (d <= best) best = d, match[i] = o;
+          }
+        }
+    if (match[i] == UINT32_MAX || taken[match[i]])
+      return make_error(ErrorCode::kInvalidMesh, "base vertices closer than the quantisation step");
+    taken[match[i]] = true;
+  }
+  return match;
+}
+
+// Walks both hierarchies face by face: children of matched faces match with the same rotation
+// (the canonical child order is symmetric under rotating the parent's corners).
+std::vector<uint32_t> map_hierarchy(const SrHierarchy& from, const SrHierarchy& to,
+                                    std::span<const uint32_t> base_match,
+                                    std::vector<FaceMatch> faces) {
+  std::vector<uint32_t> source(to.total_vertex_count());
+  std::copy(base_match.begin(), base_match.end(), source.begin());
+  for (int j = 0; j < to.levels(); ++j) {
+    const std::vector<uint32_t>& to_edge = to.edge_vertex[j];
+    const std::vector<uint32_t>& from_edge = from.edge_vertex[j];
+    for (size_t f = 0; f < faces.size(); ++f) {
+      const FaceMatch m = faces[f];
+      for (int k = 0; k < 3; ++k)
+        source[to_edge[3 * f + k]] = from_edge[3 * size_t(m.face) + (k + m.rotation) % 3];
+    }
+    if (j + 1 == to.levels()) break;
+    std::vector<FaceMatch> next(4 * faces.size());
+    for (size_t f = 0; f < faces.size(); ++f) {
+      const FaceMatch m = faces[f];
+      for (int c = 0; c < 4; ++c)
+        next[4 * f + c] = {4 * m.face + (c < 3 ? (c + m.rotation) % 3 : 3), m.rotation};
+    }
+    faces = std::move(next);
+  }
+  return source;
+}
+
+Result<std::vector<FaceMatch>> match_faces(std::span<const Tri> original,
+                                           std::span<const Tri> decoded,
+                                           std::span<const uint32_t> vertex_match) {
+  auto sorted = [](Tri t) {
+    std::sort(t.begin(), t.end());
+    return t;
+  };
+  std::map<Tri, uint32_t> index;
+  for (uint32_t f = 0; f < original.size(); ++f) index.emplace(sorted(original[f]), f);
+  std::vector<FaceMatch> match(decoded.size());
+  for (size_t f = 0; f < decoded.size(); ++f) {
+    const Tri mapped = {vertex_match[decoded[f][0]], vertex_match[decoded[f][1]],
+                        vertex_match[decoded[f][2]]};
+    auto it = index.find(sorted(mapped));
+    if (it == index.end())
+      return make_error(ErrorCode::kUnsupported, "Draco changed the base mesh connectivity");
+    const Tri& o = original[it->second];
+    int rotation = -1;
+    for (int r = 0; r < 3 && rotation < 0; ++r)
+      if (o[r] == mapped[0] && o[(r + 1) % 3] == mapped[1] && o[(r + 2) % 3] == mapped[2])
+        rotation = r;
+    if (rotation < 0)
+      return make_error(ErrorCode::kUnsupported, "Draco flipped a base face's orientation");
+    match[f] = {it->second, static_cast<uint8_t>(rotation)};
+  }
+  return match;
+}
+
+}  // namespace
+
+Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d> positions,
+                                     int position_bits) {
+  TriMesh base;
+  base.positions.assign(positions.begin(), positions.begin() + h.base_vertex_count());
+  base.triangles = h.base_triangles;
+  const BoundingBox box = bounding_box(base.positions);
+  const Vec3d extent = box.max - box.min;
+  const double range = std::max({extent.x, extent.y, extent.z, 1e-300});
+  Error last{ErrorCode::kInvalidMesh, "no attempt"};
+  for (int bits = position_bits; bits <= 24; bits += 2) {
+    auto bytes = draco_encode(base, {.position_bits = bits});
+    if (!bytes) return bytes.error();
+    auto decoded = draco_decode(*bytes);
+    if (!decoded) return decoded.error();
+    if (decoded->vertex_count() != base.vertex_count() ||
+        decoded->face_count() != base.face_count()) {
+      last = make_error(ErrorCode::kUnsupported, "Draco changed the base mesh's size");
+      continue;
+    }
+    // Draco's grid step is range / (2^bits - 1); a decoded vertex is within half a step of its
+    // original on each axis, so within one step in space.
+    const double step = range / static_cast<double>((uint64_t{1} << bits) - 1);
+    auto vertex_match = match_vertices(base.positions, decoded->positions, step);
+    if (!vertex_match) {
+      last = vertex_match.error();
+      continue;
+    }
+    auto face_match = match_faces(base.triangles, decoded->triangles, *vertex_match);
+    if (!face_match) return face_match.error();
+    auto hierarchy =
+        build_hierarchy(decoded->triangles, static_cast<uint32_t>(decoded->vertex_count()),
+                        h.levels(), "decoded base mesh");
+    if (!hierarchy) return hierarchy.error();
+    EncodedBase out;
+    out.bytes = std::move(bytes.value());
+    out.position_bits = bits;
+    out.source_vertex = map_hierarchy(h, *hierarchy, *vertex_match, std::move(face_match.value()));
+    out.hierarchy = std::move(hierarchy.value());
+    out.base_positions = std::move(decoded->positions);
+    return out;
+  }
+  return make_error(last.code,
+                    fmt::format("cannot code the base mesh with Draco: {}", last.message));
+}
+
+Result<DecodedBase> decode_base_mesh(std::span<const uint8_t> bytes, uint32_t vertices,
+                                     uint32_t faces, int levels, uint64_t max_faces) {
+  if (levels < 0 || levels > kMaxLevels || uint64_t{faces} > (max_faces >> (2 * levels)))
+    return make_error(ErrorCode::kLimit,
+                      fmt::format("{} base faces and {} levels exceed the limit of {} faces", faces,
+                                  levels, max_faces));
+  auto mesh = draco_decode(bytes);
+  if (!mesh) return make_error(ErrorCode::kCorrupt, "base mesh: " + mesh.error().message);
+  if (mesh->vertex_count() != vertices || mesh->face_count() != faces)
+    return make_error(
+        ErrorCode::kCorrupt,
+        fmt::format("base mesh has {} vertices and {} faces, the header says {} and {}",
+                    mesh->vertex_count(), mesh->face_count(), vertices, faces));
+  auto hierarchy = build_hierarchy(mesh->triangles, vertices, levels, "base mesh");
+  if (!hierarchy) return make_error(ErrorCode::kCorrupt, hierarchy.error().message);
+  return DecodedBase{std::move(hierarchy.value()), std::move(mesh->positions)};
+}
+
+}  // namespace srwave::codec

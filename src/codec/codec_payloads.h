@@ -1,0 +1,54 @@
+// The payloads of a .srw file's fixed chunks: the codec header, the segmentation and the
+// distortion table. Writer and reader of each side by side (codec_payloads.cpp); the bytes are
+// specified in docs/format.md. Readers check every field against the limits before allocating
+// and never read past the payload.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "srwave/patch.h"
+#include "srwave/result.h"
+
+namespace srwave::codec {
+
+struct CodecHeader {
+  int levels = 0;  // J, 1..kMaxLevels
+  BorderRule border = BorderRule::kPBSym;
+  int segmentation_level = 0;  // c, 0..J-1
+  int base_position_bits = 0;  // Draco quantisation of the base (informative)
+  double step = 0;             // quantiser step of the weighted coefficients
+  double rounding = 0;         // quantiser rounding, [0, 0.5]
+  uint32_t base_vertices = 0, base_faces = 0;
+  uint32_t reference_vertex_count = 0;  // the user's original mesh (bits per vertex)
+  std::vector<float> level_weights;     // w_j for j = 1..J, finite and > 0
+};
+std::vector<uint8_t> write_codec_header(const CodecHeader& header);
+Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes);
+
+struct SegmentationPayload {
+  uint32_t patch_count = 0;
+  int clusters = 0;
+  std::vector<uint8_t> patch_cluster;  // per patch
+  std::vector<uint32_t> face_patch;    // per face of the segmentation level
+};
+inline constexpr uint32_t kMaxPatches = 1u << 16;
+// face_patch has base_faces * 4^c entries (c: the segmentation level).
+std::vector<uint8_t> write_segmentation(const SegmentationPayload& segmentation,
+                                        uint32_t base_faces);
+Result<SegmentationPayload> read_segmentation(std::span<const uint8_t> bytes, uint32_t base_faces,
+                                              int level);
+
+// Per coefficient stream (in order of first appearance in the index) its initial distortion,
+// then per coefficient chunk (index order) the distortion its stream has after it.
+struct DistortionTable {
+  std::vector<double> stream_initial;
+  std::vector<double> after_part;
+};
+std::vector<uint8_t> write_distortion_table(const DistortionTable& table);
+Result<DistortionTable> read_distortion_table(std::span<const uint8_t> bytes, size_t streams,
+                                              size_t parts);
+
+}  // namespace srwave::codec

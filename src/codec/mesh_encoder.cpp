@@ -1,0 +1,392 @@
+// The mesh encoder: SR mesh -> .srw (include/srwave/mesh_codec.h, docs/codec.md).
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "codec/base_mesh_coder.h"
+#include "codec/bitplane_coder.h"
+#include "codec/codec_payloads.h"
+#include "codec/patch_streams.h"
+#include "codec/rate_allocation.h"
+#include "srwave/container.h"
+#include "srwave/format.h"
+#include "srwave/mesh_codec.h"
+
+namespace srwave {
+namespace {
+
+using namespace codec;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+constexpr uint64_t kContainerFixed = format::kContainerHeaderBytes + 4;  // header + index CRC
+constexpr uint64_t kChunkIndex = 10;  // a typical index entry (the fit loop corrects it)
+
+struct CodedStream {
+  const StreamLayout* layout = nullptr;
+  EncodedCoefficients encoded;
+  RdCurve curve;
+};
+
+RdCurve curve_of(const EncodedCoefficients& e) {
+  RdCurve c;
+  c.bytes.push_back(0);
+  c.distortion.push_back(e.initial_distortion);
+  for (const TruncationPoint& t : e.truncation_points) {
+    c.bytes.push_back(std::max(c.bytes.back(), std::min<uint64_t>(t.bytes, e.bytes.size())));
+    c.distortion.push_back(t.distortion);
+  }
+  if (c.bytes.back() != e.bytes.size()) {  // the whole stream is always a cut
+    c.bytes.push_back(e.bytes.size());
+    c.distortion.push_back(c.distortion.back());
+  }
+  return c;
+}
+
+Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const EncodeOptions& o) {
+  if (h.levels() < 1)
+    return make_error(ErrorCode::kNotSemiRegular, "the mesh has no subdivision level to code");
+  if (positions.size() != h.total_vertex_count())
+    return make_error(ErrorCode::kInvalidArgument, "position count differs from the hierarchy");
+  for (const Vec3d& p : positions)
+    if (!is_finite(p)) return make_error(ErrorCode::kInvalidMesh, "non-finite vertex position");
+  if (o.quantization_bits < 4 || o.quantization_bits > 24)
+    return make_error(ErrorCode::kInvalidArgument, "quantisation bits must be in [4, 24]");
+  if (o.base_position_bits < 4 || o.base_position_bits > 24)
+    return make_error(ErrorCode::kInvalidArgument, "base position bits must be in [4, 24]");
+  if (o.max_bytes && o.target_psnr > 0)
+    return make_error(ErrorCode::kInvalidArgument, "give a byte budget or a PSNR target, not both");
+  if (o.target_psnr < 0 || !std::isfinite(o.target_psnr))
+    return make_error(ErrorCode::kInvalidArgument, "the PSNR target must be positive");
+  if (o.layers < 0 || o.layers > 64)
+    return make_error(ErrorCode::kInvalidArgument, "layers must be in [0, 64]");
+  return Ok{};
+}
+
+double psnr_of(std::span<const Vec3d> a, std::span<const Vec3d> b, double diagonal) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += squared_norm(a[i] - b[i]);
+  const double rms = std::sqrt(sum / double(std::max<size_t>(a.size(), 1)));
+  return rms > 0 ? 20 * std::log10(diagonal / rms) : INFINITY;
+}
+
+class Encoder {
+ public:
+  Encoder(const SrHierarchy& h, std::span<const Vec3d> positions, const EncodeOptions& o)
+      : input_h_(h), input_positions_(positions), o_(o) {}
+
+  Result<EncodedMesh> run();
+
+ private:
+  Status prepare();
+  void closed_loop();
+  Status entropy_code();
+  Result<std::string> assemble(uint64_t budget, EncodedMesh* out);
+  std::vector<Vec3d> reconstruct_cut(const std::vector<uint32_t>& cut) const;
+
+  const SrHierarchy& input_h_;
+  std::span<const Vec3d> input_positions_;
+  const EncodeOptions& o_;
+
+  EncodedBase base_;
+  Segmentation segmentation_;
+  PatchTransform transform_;
+  std::vector<Vec3d> target_;  // SR input in decoder order (exact base)
+  std::vector<Vec3d> detail_;  // analysis output (global frame)
+  std::vector<Vec3d> local_;   // weighted local coefficients, per vertex id
+  std::vector<double> weights_;
+  double step_ = 0, diagonal_ = 0;
+  std::vector<StreamLayout> layouts_;
+  std::vector<CodedStream> streams_;
+  std::vector<uint8_t> header_, segmentation_bytes_;
+  EncodedMesh::Seconds seconds_;
+};
+
+Status Encoder::prepare() {
+  const int levels = input_h_.levels();
+  auto t = Clock::now();
+  auto base = encode_base_mesh(input_h_, input_positions_, o_.base_position_bits);
+  if (!base) return base.error();
+  base_ = std::move(base.value());
+  const SrHierarchy& h = base_.hierarchy;
+  target_.resize(h.total_vertex_count());
+  for (uint32_t v = 0; v < target_.size(); ++v)
+    target_[v] = input_positions_[base_.source_vertex[v]];
+  diagonal_ = bounding_box(target_).diagonal();
+  if (!(diagonal_ > 0)) return make_error(ErrorCode::kInvalidMesh, "the mesh has no extent");
+  seconds_.base = seconds_since(t);
+
+  // The coefficients are computed against the quantised base: the base error stays on the base
+  // vertices instead of spreading through every level.
+  t = Clock::now();
+  std::vector<Vec3d> coded = target_;
+  std::copy(base_.base_positions.begin(), base_.base_positions.end(), coded.begin());
+  const Stencils global = build_stencils(h, Predictor::kButterfly);
+  std::vector<Vec3d> global_detail = coded;
+  analyze(h, global, global_detail, {.threads = o_.threads});
+  SegmentOptions so = o_.segment;
+  if (so.level < 0) so.level = std::max(levels - 3, 0);
+  if (so.level >= levels)
+    return make_error(
+        ErrorCode::kInvalidArgument,
+        fmt::format("segmentation level {} needs more than {} levels", so.level, levels));
+  auto seg = segment(h, global_detail, so);
+  if (!seg) return seg.error();
+  segmentation_ = std::move(seg.value());
+  if (segmentation_.patch_count() > kMaxPatches)
+    return make_error(ErrorCode::kLimit, fmt::format("{} patches exceed the limit of {}",
+                                                     segmentation_.patch_count(), kMaxPatches));
+  auto transform =
+      build_patch_transform(h, segmentation_.level, segmentation_.face_patch, o_.border);
+  if (!transform) return transform.error();
+  transform_ = std::move(transform.value());
+  seconds_.segment = seconds_since(t);
+
+  t = Clock::now();
+  detail_ = std::move(coded);
+  analyze(h, transform_.stencils, detail_, {.threads = o_.threads});
+  for (int j = 1; j <= levels; ++j)
+    weights_.push_back(static_cast<float>(std::sqrt(butterfly_synthesis_gain(levels - j))));
+  step_ = diagonal_ / std::ldexp(1.0, o_.quantization_bits);
+  closed_loop();
+  seconds_.analyze = seconds_since(t);
+  return Ok{};
+}
+
+// Frames from the full-rate reconstruction, level by level: what the decoder of the whole
+// stream computes, so at full rate both sides use the same frames exactly.
+void Encoder::closed_loop() {
+  const SrHierarchy& h = base_.hierarchy;
+  local_.assign(h.total_vertex_count(), Vec3d{0, 0, 0});
+  std::vector<Vec3d> data(h.total_vertex_count());
+  std::copy(base_.base_positions.begin(), base_.base_positions.end(), data.begin());
+  CodecFrames frames(h, transform_);
+  const double q = step_;
+  reconstruct_levels(h, transform_.stencils, frames, data,
+                     [&](int j, uint32_t v, const LocalFrame& f) {
+                       const double w = weights_[j - 1], inverse = 1.0 / w;
+                       const Vec3d l = to_local(f, detail_[v]) * w;
+                       local_[v] = l;
+                       Vec3d deq;
+                       for (int c = 0; c < 3; ++c) {
+                         // The decoder's reconstruction of a fully decoded component
+                         // (bitplane_coder).
+                         const int32_t m = static_cast<int32_t>(std::floor(std::abs(l[c]) / q));
+                         const double r = codec::reconstruct(m, 0, 0.0) * q;
+                         deq[c] = m == 0 ? 0.0 : (l[c] < 0 ? -r : r);
+                       }
+                       return from_local(f, deq * inverse);
+                     },
+                     {.threads = o_.threads});
+}
+
+Status Encoder::entropy_code() {
+  auto t = Clock::now();
+  layouts_ = stream_layouts(base_.hierarchy, transform_);
+  streams_.resize(layouts_.size());
+  std::vector<std::optional<Error>> errors(layouts_.size());
+  tbb::parallel_for(size_t{0}, layouts_.size(), [&](size_t s) {
+    const StreamLayout& layout = layouts_[s];
+    std::vector<Vec3d> coefficients(layout.vertices.size());
+    for (size_t k = 0; k < coefficients.size(); ++k) coefficients[k] = local_[layout.vertices[k]];
+    auto encoded = encode_coefficients(layout.tree, coefficients, {step_, 0.0});
+    if (!encoded) {
+      errors[s] = encoded.error();
+      return;
+    }
+    streams_[s].layout = &layout;
+    streams_[s].encoded = std::move(encoded.value());
+    streams_[s].curve = curve_of(streams_[s].encoded);
+  });
+  for (auto& e : errors)
+    if (e)
+      return make_error(e->code, e->code == ErrorCode::kLimit
+                                     ? e->message + " (lower --quantization-bits)"
+                                     : e->message);
+  seconds_.entropy = seconds_since(t);
+  return Ok{};
+}
+
+std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint32_t>& cut) const {
+  std::vector<std::span<const uint8_t>> bytes(streams_.size());
+  for (size_t s = 0; s < streams_.size(); ++s)
+    bytes[s] =
+        std::span<const uint8_t>(streams_[s].encoded.bytes).first(streams_[s].curve.bytes[cut[s]]);
+  std::vector<Vec3d> local(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
+  // Streams written by this encoder always decode.
+  (void)decode_streams(layouts_, bytes, {step_, 0.0}, local);
+  return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
+                               base_.base_positions, local, weights_, {.threads = o_.threads});
+}
+
+// Cuts the streams for `budget` bytes of file (UINT64_MAX: all), lays them out in layers and
+// writes the container. Fills `out`'s figures when given.
+Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
+  const bool table = o_.rd_table;
+  const uint64_t fixed = kContainerFixed + 3 * kChunkIndex + header_.size() + base_.bytes.size() +
+                         segmentation_bytes_.size() +
+                         (table ? kChunkIndex + 2 * streams_.size() : 0);
+  const uint64_t per_part = kChunkIndex + (table ? 2 : 0);
+  if (budget != UINT64_MAX && budget < fixed + per_part)
+    return make_error(ErrorCode::kInvalidArgument,
+                      fmt::format("a budget of {} bytes is below the {} bytes of the header, base "
+                                  "mesh and segmentation",
+                                  budget, fixed + per_part));
+  std::vector<RdCurve> curves;
+  for (const CodedStream& s : streams_) curves.push_back(s.curve);
+  uint64_t parts_estimate = streams_.size();
+  for (int attempt = 0;; ++attempt) {
+    const uint64_t overhead = fixed + parts_estimate * per_part;
+    const uint64_t coefficient_budget =
+        budget == UINT64_MAX ? UINT64_MAX : (budget > overhead ? budget - overhead : 0);
+    const Allocation allocation = allocate(curves, coefficient_budget);
+    size_t nonempty = 0;
+    for (size_t s = 0; s < streams_.size(); ++s) nonempty += allocation.cut[s] > 0;
+    int layers = o_.layers;
+    if (layers == 0)
+      layers = static_cast<int>(
+          std::clamp<uint64_t>(allocation.bytes / (256 * std::max<uint64_t>(nonempty, 1)), 1, 12));
+    const auto cuts = quality_layers(curves, allocation, layers);
+
+    std::vector<Chunk> chunks;
+    chunks.push_back({ChunkType::kHeader, 0, 0, header_});
+    chunks.push_back({ChunkType::kBaseMesh, 0, 0, base_.bytes});
+    chunks.push_back({ChunkType::kSegmentation, 0, 0, segmentation_bytes_});
+    DistortionTable distortion;
+    for (const CodedStream& s : streams_)
+      distortion.stream_initial.push_back(s.encoded.initial_distortion);
+    std::vector<uint32_t> previous(streams_.size(), 0);
+    for (int l = 0; l < layers; ++l)
+      for (size_t s = 0; s < streams_.size(); ++s) {
+        const uint64_t from = curves[s].bytes[previous[s]], to = curves[s].bytes[cuts[l][s]];
+        if (to <= from) continue;
+        const auto& bytes = streams_[s].encoded.bytes;
+        chunks.push_back({ChunkType::kCoefficients, static_cast<uint16_t>(l),
+                          streams_[s].layout->id,
+                          std::vector<uint8_t>(bytes.begin() + from, bytes.begin() + to)});
+        distortion.after_part.push_back(curves[s].distortion[cuts[l][s]]);
+        previous[s] = cuts[l][s];
+      }
+    const uint64_t parts = chunks.size() - 3;
+    if (table)
+      chunks.push_back({ChunkType::kRateDistortion, 0, 0, write_distortion_table(distortion)});
+    auto file = write_container(chunks);
+    if (!file) return file.error();
+    const bool fits = budget == UINT64_MAX || file->size() <= budget;
+    if (!fits && attempt < 8) {
+      parts_estimate = std::max(parts_estimate, parts) + (attempt > 0 ? 2 : 0);
+      continue;
+    }
+    if (!fits)
+      return make_error(ErrorCode::kInvalidArgument,
+                        fmt::format("cannot fit the file in {} bytes", budget));
+    if (out) {
+      out->layers = layers;
+      out->estimated_distortion = allocation.distortion;
+      out->coefficient_bytes = allocation.bytes;
+      out->header_bytes = header_.size();
+      out->base_bytes = base_.bytes.size();
+      out->segmentation_bytes = segmentation_bytes_.size();
+      out->container_bytes = file->size() - allocation.bytes - header_.size() - base_.bytes.size() -
+                             segmentation_bytes_.size();
+      out->streams.clear();
+      for (size_t s = 0; s < streams_.size(); ++s) {
+        const uint32_t id = streams_[s].layout->id;
+        StreamSummary sum;
+        sum.stream = id;
+        sum.entries = static_cast<uint32_t>(layouts_[s].vertices.size());
+        sum.cluster = id < segmentation_.patch_count() ? segmentation_.patch_cluster[id] : -1;
+        sum.coded_bytes = curves[s].bytes[allocation.cut[s]];
+        sum.full_bytes = streams_[s].encoded.bytes.size();
+        sum.initial_distortion = streams_[s].encoded.initial_distortion;
+        sum.distortion = curves[s].distortion[allocation.cut[s]];
+        out->streams.push_back(sum);
+      }
+      out->reconstruction = reconstruct_cut(allocation.cut);
+    }
+    return file;
+  }
+}
+
+Result<EncodedMesh> Encoder::run() {
+  const auto start = Clock::now();
+  SRWAVE_TRY(validate(input_h_, input_positions_, o_));
+  SRWAVE_TRY(prepare());
+  SRWAVE_TRY(entropy_code());
+  const SrHierarchy& h = base_.hierarchy;
+
+  CodecHeader header;
+  header.levels = h.levels();
+  header.border = o_.border;
+  header.segmentation_level = segmentation_.level;
+  header.base_position_bits = base_.position_bits;
+  header.step = step_;
+  header.rounding = 0;
+  header.base_vertices = h.base_vertex_count();
+  header.base_faces = static_cast<uint32_t>(h.base_triangles.size());
+  header.reference_vertex_count =
+      o_.reference_vertex_count ? o_.reference_vertex_count : h.total_vertex_count();
+  for (double w : weights_) header.level_weights.push_back(static_cast<float>(w));
+  header_ = write_codec_header(header);
+  segmentation_bytes_ = write_segmentation({segmentation_.patch_count(), segmentation_.clusters,
+                                            segmentation_.patch_cluster, segmentation_.face_patch},
+                                           header.base_faces);
+
+  const auto t = Clock::now();
+  EncodedMesh out;
+  uint64_t budget = o_.max_bytes ? o_.max_bytes : UINT64_MAX;
+  if (o_.target_psnr > 0) {
+    // Bisection on the budget with the reconstruction's measured PSNR: PSNR grows with the
+    // budget up to the noise of single refinement bits.
+    auto full = assemble(UINT64_MAX, &out);
+    if (!full) return full.error();
+    const double best = psnr_of(out.reconstruction, target_, diagonal_);
+    if (best < o_.target_psnr)
+      return make_error(ErrorCode::kInvalidArgument,
+                        fmt::format("a PSNR of {:.2f} dB is above the {:.2f} dB the quantisation "
+                                    "floor allows (raise --quantization-bits)",
+                                    o_.target_psnr, best));
+    uint64_t lo = 0, hi = full->size();
+    while (hi - lo > std::max<uint64_t>(16, hi / 256)) {
+      const uint64_t mid = lo + (hi - lo) / 2;
+      auto trial = assemble(mid, &out);
+      if (trial && psnr_of(out.reconstruction, target_, diagonal_) >= o_.target_psnr)
+        hi = mid;
+      else
+        lo = mid;
+    }
+    budget = hi;
+  }
+  auto file = assemble(budget, &out);
+  if (!file) return file.error();
+  seconds_.allocate = seconds_since(t);
+  out.file = std::move(file.value());
+  out.hierarchy = h;
+  out.sr_positions = target_;
+  out.input_vertex = base_.source_vertex;
+  out.patch_count = segmentation_.patch_count();
+  out.segmentation_level = segmentation_.level;
+  out.step = step_;
+  out.level_weights = weights_;
+  seconds_.total = seconds_since(start);
+  out.seconds = seconds_;
+  return out;
+}
+
+}  // namespace
+
+Result<EncodedMesh> encode_mesh(const SrHierarchy& hierarchy, std::span<const Vec3d> positions,
+                                const EncodeOptions& options) {
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  return arena.execute([&] { return Encoder(hierarchy, positions, options).run(); });
+}
+
+}  // namespace srwave

@@ -1,0 +1,49 @@
+// The coefficient streams of a patch transform and the reconstruction from them, shared by the
+// encoder (to know what a cut stream decodes to) and the decoder.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "codec/codec_frames.h"
+#include "srwave/codec.h"
+#include "srwave/patch.h"
+
+namespace srwave::codec {
+
+// One stream: its odd vertices in id order (coarse to fine) and their tree. A parent in another
+// stream is "no parent": streams are decoded independently.
+struct StreamLayout {
+  uint32_t id = 0;  // kGlobalStream, kBorderStream or a patch id
+  std::vector<uint32_t> vertices;
+  CoefficientTree tree;
+};
+
+// Non-empty streams in file order: global, border, patches 0..P-1.
+std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransform& transform);
+
+struct StreamDecode {
+  uint64_t bytes_read = 0;
+  int complete_planes = 0;
+  bool complete = false;
+};
+
+// Decodes every stream from its bytes (possibly a prefix) into `local`, indexed by odd vertex
+// id - first_odd(1): weighted local coefficients (zero where nothing was decoded). Streams run
+// in parallel; results do not depend on the thread count.
+Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> layouts,
+                                                 std::span<const std::span<const uint8_t>> bytes,
+                                                 const QuantizerOptions& quantizer,
+                                                 std::span<Vec3d> local);
+
+// Positions of every level from the base positions and the weighted local coefficients
+// (`weights[j - 1]` = w_j).
+std::vector<Vec3d> reconstruct_positions(const SrHierarchy& h, const PatchTransform& transform,
+                                         const Stencils& stencils,
+                                         std::span<const Vec3d> base_positions,
+                                         std::span<const Vec3d> local,
+                                         std::span<const double> weights,
+                                         const LiftingOptions& lifting);
+
+}  // namespace srwave::codec

@@ -1,0 +1,55 @@
+// Synthesis gains of the Butterfly transform, measured on a regular mesh.
+//
+// Based on: F. Payan, M. Antonini, "An efficient bit allocation for compressing normal meshes
+// with an error-driven quantization", CAGD 22, 2005: the Butterfly lifting transform is not
+// orthogonal, so an error e on a coefficient of level j becomes an error of energy G e^2 in the
+// finest mesh, G growing with the number of synthesis steps that follow. The codec weights each
+// level by sqrt(G) so that squared errors of all levels are comparable.
+#include <vector>
+
+#include "srwave/shapes.h"
+#include "srwave/wavelet.h"
+
+namespace srwave {
+
+namespace {
+// measure_butterfly_synthesis_gains(6), rounded to 10 digits (tests/test_codec_mesh.cpp checks
+// it). The ratio of successive gains tends to 4 (the finest mesh has 4 times the vertices of the
+// level above and the limit function is smooth), reached to 1e-6 at L = 6.
+constexpr double kGain[] = {1.0,        2.640625,    10.07763672, 40.164011,
+                            160.615435, 642.4510042, 2569.80125};
+constexpr int kGainTableSize = sizeof(kGain) / sizeof(kGain[0]);
+}  // namespace
+
+double butterfly_synthesis_gain(int later_levels) {
+  if (later_levels <= 0) return 1.0;
+  if (later_levels < kGainTableSize) return kGain[later_levels];
+  double g = kGain[kGainTableSize - 1];
+  for (int l = kGainTableSize; l <= later_levels; ++l) g *= 4.0;
+  return g;
+}
+
+std::vector<double> measure_butterfly_synthesis_gains(int later_levels) {
+  // A torus of 4 x 4 quads: every vertex has valence 6, so only the regular 8-point rule is
+  // used. The impulse sits on an odd vertex of level 2, whose support after all later levels
+  // stays far smaller than the torus.
+  constexpr int kImpulseLevel = 2;
+  std::vector<double> gains{1.0};
+  if (later_levels <= 0) return gains;
+  const TriMesh torus = shapes::torus(4, 4);
+  auto h = build_hierarchy(torus.triangles, static_cast<uint32_t>(torus.vertex_count()),
+                           kImpulseLevel + later_levels, "torus");
+  if (!h) return gains;
+  const Stencils stencils = build_stencils(*h, Predictor::kButterfly);
+  std::vector<Vec3d> data(h->total_vertex_count(), Vec3d{0, 0, 0});
+  data[h->first_odd(kImpulseLevel) + h->odd_count(kImpulseLevel) / 2].x = 1.0;
+  for (int j = kImpulseLevel + 1; j <= h->levels(); ++j) {
+    synthesize_level(*h, stencils, j, data, {.threads = 1});
+    double energy = 0;
+    for (uint32_t v = 0; v < h->vertex_count[j]; ++v) energy += data[v].x * data[v].x;
+    gains.push_back(energy);
+  }
+  return gains;
+}
+
+}  // namespace srwave

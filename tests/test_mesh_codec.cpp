@@ -1,0 +1,392 @@
+// The mesh codec end to end: round trips, budgets, progressive prefixes, patch independence,
+// determinism, integrity and the golden file of format version 2.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include "sr_test_util.h"
+#include "srwave/checksum.h"
+#include "srwave/container.h"
+#include "srwave/mesh_codec.h"
+#include "srwave/shapes.h"
+
+namespace srwave {
+namespace {
+
+using testing::SrMesh;
+
+// An icosahedron refined 5 times onto the unit sphere, smooth on one side and rough on the
+// other (so the segmentation finds patches of two clusters).
+SrMesh half_rough_sphere(int levels = 5) {
+  SrMesh sr = testing::subdivide(shapes::icosahedron(), levels, Predictor::kLazy);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (Vec3d& p : sr.positions) {
+    p = normalized(p);
+    const double bumps = 0.05 * std::sin(7 * p.x) * std::sin(5 * p.y);
+    const double noise = p.z > 0.2 ? 0.01 * u(rng) : 0.0;
+    p = p * (1 + bumps + noise);
+  }
+  return sr;
+}
+
+std::span<const uint8_t> bytes_of(const std::string& s) {
+  return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
+}
+
+double psnr(std::span<const Vec3d> a, std::span<const Vec3d> b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += squared_norm(a[i] - b[i]);
+  const double diagonal = bounding_box(std::vector<Vec3d>(b.begin(), b.end())).diagonal();
+  return 20 * std::log10(diagonal / std::sqrt(sum / a.size()));
+}
+
+DecodeOptions prefix_options(uint64_t bytes) {
+  DecodeOptions o;
+  o.max_bytes = bytes;
+  return o;
+}
+
+DecodeOptions thread_options(int threads) {
+  DecodeOptions o;
+  o.threads = threads;
+  return o;
+}
+
+const SrMesh& sample() {
+  static const SrMesh mesh = half_rough_sphere();
+  return mesh;
+}
+
+const EncodedMesh& full_encoding() {
+  static const EncodedMesh e = *encode_mesh(sample().hierarchy, sample().positions, {});
+  return e;
+}
+
+TEST(MeshCodec, FullRateIsWithinTheQuantisationFloor) {
+  const EncodedMesh& e = full_encoding();
+  ASSERT_GE(e.patch_count, 2u) << "the sample should have patches";
+  auto decoded = decode_mesh(bytes_of(e.file));
+  ASSERT_TRUE(decoded.ok()) << decoded.error().message;
+  ASSERT_EQ(decoded->positions.size(), e.sr_positions.size());
+  // Every vertex of the finest level has error at most q/2 per component at full rate before
+  // propagation; coarse errors spread through Butterfly synthesis but are smaller (q / w_j).
+  double sum = 0, worst = 0;
+  for (size_t v = 0; v < e.sr_positions.size(); ++v) {
+    const double d = norm(decoded->positions[v] - e.sr_positions[v]);
+    sum += d * d;
+    worst = std::max(worst, d);
+  }
+  const double rms = std::sqrt(sum / e.sr_positions.size());
+  EXPECT_LT(rms, e.step);
+  EXPECT_LT(worst, 8 * e.step);
+  EXPECT_GT(psnr(decoded->positions, e.sr_positions), 96.0);
+  // The decoder's hierarchy is the encoder's, and it equals the encoder's own reconstruction.
+  EXPECT_EQ(decoded->hierarchy.vertex_count, e.hierarchy.vertex_count);
+  EXPECT_EQ(decoded->positions, e.reconstruction);
+}
+
+TEST(MeshCodec, BudgetedFileDecodesToTheEncodersReconstruction) {
+  for (uint64_t budget : {2500, 6000, 20000}) {
+    EncodeOptions o;
+    o.max_bytes = budget;
+    auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    EXPECT_LE(e->file.size(), budget);
+    EXPECT_GT(e->file.size(), budget * 8 / 10) << "the budget should be used";
+    auto d = decode_mesh(bytes_of(e->file));
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    EXPECT_EQ(d->positions, e->reconstruction);
+  }
+}
+
+TEST(MeshCodec, MoreBytesGiveLessError) {
+  double previous = 0;
+  for (uint64_t budget : {2500, 5000, 10000, 20000}) {
+    EncodeOptions o;
+    o.max_bytes = budget;
+    auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    const double p = psnr(e->reconstruction, e->sr_positions);
+    EXPECT_GT(p, previous) << budget;
+    previous = p;
+  }
+}
+
+TEST(MeshCodec, SameBytesForAnyThreadCount) {
+  for (uint64_t budget : {uint64_t{0}, uint64_t{8000}}) {
+    EncodeOptions one, two;
+    one.max_bytes = two.max_bytes = budget;
+    one.threads = 1;
+    two.threads = 2;
+    auto a = encode_mesh(sample().hierarchy, sample().positions, one);
+    auto b = encode_mesh(sample().hierarchy, sample().positions, two);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(a->file, b->file);
+    auto da = decode_mesh(bytes_of(a->file), thread_options(1));
+    auto db = decode_mesh(bytes_of(a->file), thread_options(2));
+    ASSERT_TRUE(da.ok() && db.ok());
+    EXPECT_EQ(da->positions, db->positions);
+  }
+}
+
+TEST(MeshCodec, PsnrTargetIsReachedWithASmallerFile) {
+  EncodeOptions o;
+  o.target_psnr = 70;
+  auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  EXPECT_GE(psnr(e->reconstruction, e->sr_positions), 70.0);
+  EXPECT_LT(e->file.size(), full_encoding().file.size());
+  o.target_psnr = 200;
+  auto impossible = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_FALSE(impossible.ok());
+  EXPECT_NE(impossible.error().message.find("floor"), std::string::npos);
+}
+
+// Every prefix from the end of the segmentation chunk on decodes to a valid mesh whose error
+// does not grow with the prefix (0.1 dB tolerance for single refinement bits).
+TEST(MeshCodec, EveryPrefixDecodesProgressively) {
+  EncodeOptions o;
+  o.max_bytes = 30000;
+  auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  auto view = read_container(bytes_of(e->file));
+  ASSERT_TRUE(view.ok());
+  const uint64_t start = view->chunks[2].offset + view->chunks[2].length;
+  const uint64_t size = e->file.size();
+  double best = 0;
+  int count = 0;
+  for (uint64_t n = start; n <= size; n += std::max<uint64_t>(1, (size - start) / 300)) {
+    auto d = decode_mesh(bytes_of(e->file), prefix_options(n));
+    ASSERT_TRUE(d.ok()) << n << ": " << d.error().message;
+    ASSERT_EQ(d->positions.size(), e->sr_positions.size());
+    for (const Vec3d& p : d->positions) ASSERT_TRUE(is_finite(p));
+    const double p = psnr(d->positions, e->sr_positions);
+    EXPECT_GE(p, best - 0.1) << "prefix " << n;
+    best = std::max(best, p);
+    ++count;
+  }
+  EXPECT_GE(count, 250);
+  // A prefix that ends inside the fixed chunks is a clear error.
+  auto cut = decode_mesh(bytes_of(e->file), prefix_options(start - 1));
+  ASSERT_FALSE(cut.ok());
+  EXPECT_NE(cut.error().message.find("ends before"), std::string::npos);
+}
+
+// PB and PB-SYM: a patch decoded alone (global, border and its own stream) reproduces its part
+// of the full decode exactly.
+TEST(MeshCodec, PatchesDecodeIndependently) {
+  for (BorderRule rule : {BorderRule::kPB, BorderRule::kPBSym}) {
+    EncodeOptions o;
+    o.border = rule;
+    auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    auto full = decode_mesh(bytes_of(e->file));
+    ASSERT_TRUE(full.ok());
+    auto transform =
+        build_patch_transform(full->hierarchy, full->segmentation_level, full->face_patch, rule);
+    ASSERT_TRUE(transform.ok());
+    ASSERT_GE(transform->patch_count, 2u);
+    for (uint32_t p = 0; p < transform->patch_count; ++p) {
+      DecodeOptions alone;
+      alone.default_patch_bytes = 0;
+      alone.patch_bytes = {{p, UINT64_MAX}};
+      auto d = decode_mesh(bytes_of(e->file), alone);
+      ASSERT_TRUE(d.ok());
+      size_t checked = 0, differ = 0;
+      for (uint32_t v = 0; v < d->positions.size(); ++v) {
+        if (!decodes_with(*transform, v, p)) continue;
+        ++checked;
+        differ += d->positions[v] != full->positions[v];
+      }
+      EXPECT_GT(checked, 0u);
+      EXPECT_EQ(differ, 0u) << border_rule_name(rule) << " patch " << p;
+    }
+  }
+}
+
+TEST(MeshCodec, UndecodedPatchesGetMidpointsOrButterfly) {
+  const EncodedMesh& e = full_encoding();
+  DecodeOptions none;
+  none.default_patch_bytes = 0;
+  auto butterfly = decode_mesh(bytes_of(e.file), none);
+  none.undecoded = UndecodedPrediction::kMidpoint;
+  auto midpoint = decode_mesh(bytes_of(e.file), none);
+  ASSERT_TRUE(butterfly.ok() && midpoint.ok());
+  EXPECT_NE(butterfly->positions, midpoint->positions);
+  // Midpoints: every odd vertex of a patch stream is the midpoint of its parent edge.
+  auto t = build_patch_transform(midpoint->hierarchy, midpoint->segmentation_level,
+                                 midpoint->face_patch, midpoint->border);
+  ASSERT_TRUE(t.ok());
+  const SrHierarchy& h = midpoint->hierarchy;
+  size_t patch_vertices = 0;
+  for (uint32_t v = h.base_vertex_count(); v < h.total_vertex_count(); ++v) {
+    if (t->vertex_stream[v] >= t->patch_count) continue;
+    ++patch_vertices;
+    const auto& [a, b] = h.parent(v);
+    const Vec3d mid = 0.5 * (midpoint->positions[a] + midpoint->positions[b]);
+    ASSERT_LT(norm(midpoint->positions[v] - mid), 1e-12);
+  }
+  EXPECT_GT(patch_vertices, 0u);
+}
+
+TEST(MeshCodec, FlippedBytesAreDetected) {
+  EncodeOptions o;
+  o.max_bytes = 8000;
+  auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_TRUE(e.ok());
+  auto view = read_container(bytes_of(e->file));
+  ASSERT_TRUE(view.ok());
+  std::mt19937 rng(3);
+  for (const ChunkView& c : view->chunks)
+    for (int k = 0; k < 4; ++k) {
+      std::string damaged = e->file;
+      const uint64_t at = c.offset + rng() % std::max<uint32_t>(c.length, 1);
+      damaged[at] = static_cast<char>(damaged[at] ^ (1 << (rng() % 8)));
+      auto d = decode_mesh(bytes_of(damaged));
+      ASSERT_FALSE(d.ok()) << "flip at " << at << " not detected";
+      EXPECT_NE(d.error().message.find("checksum"), std::string::npos) << d.error().message;
+    }
+  // Flips in the container header and index too.
+  for (uint64_t at = 0; at < view->chunks[0].offset; ++at) {
+    std::string damaged = e->file;
+    damaged[at] = static_cast<char>(damaged[at] ^ 0x10);
+    EXPECT_FALSE(decode_mesh(bytes_of(damaged)).ok()) << at;
+  }
+}
+
+// Rewrites one fixed chunk's payload (with a valid CRC) to test the payload readers.
+std::string with_payload(const std::string& file, ChunkType type,
+                         const std::function<void(std::vector<uint8_t>&)>& edit) {
+  auto view = read_container(bytes_of(file));
+  std::vector<Chunk> chunks;
+  for (const ChunkView& c : view->chunks) {
+    Chunk chunk{c.type, c.part, c.stream, {c.bytes.begin(), c.bytes.end()}};
+    if (c.type == type) edit(chunk.payload);
+    chunks.push_back(std::move(chunk));
+  }
+  return *write_container(chunks);
+}
+
+TEST(MeshCodec, HostileHeadersGiveClearErrors) {
+  const std::string& file = full_encoding().file;
+  auto expect_error = [](const std::string& bytes, const std::string& what) {
+    auto d = decode_mesh(bytes_of(bytes));
+    ASSERT_FALSE(d.ok()) << what;
+    EXPECT_NE(d.error().message.find(what), std::string::npos) << d.error().message;
+  };
+  expect_error(file.substr(0, 10), "truncated header");
+  expect_error("SRWX" + file.substr(4), "bad magic");
+  std::string future = file;
+  future[4] = 9;
+  const uint32_t crc = crc32c(future.data(), 16);
+  std::memcpy(future.data() + 16, &crc, 4);
+  expect_error(future, "version 9");
+  // Absurd level count, base size, weights and segmentation.
+  expect_error(with_payload(file, ChunkType::kHeader, [](auto& p) { p[0] = 40; }), "levels");
+  expect_error(with_payload(file, ChunkType::kHeader,
+                            [](auto& p) {
+                              const int levels = p[0];
+                              p[0] = 16;
+                              for (int j = levels; j < 16; ++j)
+                                p.insert(p.end(), p.end() - 4, p.end());
+                            }),
+               "limit");
+  expect_error(
+      with_payload(file, ChunkType::kHeader, [](auto& p) { std::memset(p.data() + 24, 0x7F, 4); }),
+      "limit");
+  expect_error(with_payload(file, ChunkType::kHeader, [](auto& p) { p.resize(p.size() - 4); }),
+               "codec header");
+  expect_error(with_payload(file, ChunkType::kHeader,
+                            [](auto& p) { std::memset(p.data() + p.size() - 4, 0xFF, 4); }),
+               "weight");
+  expect_error(with_payload(file, ChunkType::kBaseMesh, [](auto& p) { p.resize(p.size() / 2); }),
+               "base mesh");
+  expect_error(
+      with_payload(file, ChunkType::kSegmentation, [](auto& p) { std::memset(p.data(), 0xFF, 4); }),
+      "patches");
+  expect_error(with_payload(file, ChunkType::kSegmentation, [](auto& p) { p.resize(6); }),
+               "segmentation");
+}
+
+TEST(MeshCodec, RejectsBadInputAndOptions) {
+  const SrMesh& s = sample();
+  std::vector<Vec3d> nan = s.positions;
+  nan[5].x = NAN;
+  EXPECT_EQ(encode_mesh(s.hierarchy, nan).error().code, ErrorCode::kInvalidMesh);
+  EncodeOptions both;
+  both.max_bytes = 1000;
+  both.target_psnr = 50;
+  EXPECT_EQ(encode_mesh(s.hierarchy, s.positions, both).error().code, ErrorCode::kInvalidArgument);
+  EncodeOptions tiny;
+  tiny.max_bytes = 100;
+  auto e = encode_mesh(s.hierarchy, s.positions, tiny);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().message.find("below"), std::string::npos);
+}
+
+TEST(MeshCodec, SummaryListsStreamsAndTruncationPoints) {
+  EncodeOptions o;
+  o.max_bytes = 12000;
+  auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_TRUE(e.ok());
+  auto s = summarize_mesh_file(bytes_of(e->file));
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ(s->file_bytes, e->file.size());
+  EXPECT_EQ(s->patch_count, e->patch_count);
+  EXPECT_EQ(s->vertices, sample().hierarchy.total_vertex_count());
+  uint64_t coded = 0;
+  for (const StreamSummary& st : s->streams) coded += st.coded_bytes;
+  EXPECT_EQ(coded, e->coefficient_bytes);
+  ASSERT_FALSE(s->parts.empty());
+  // Per stream, the estimated distortion falls part after part.
+  std::map<uint32_t, double> last;
+  for (const FileSummary::Part& p : s->parts) {
+    ASSERT_GE(p.distortion, 0);
+    if (last.count(p.stream)) {
+      EXPECT_LE(p.distortion, last[p.stream]);
+    }
+    last[p.stream] = p.distortion;
+  }
+}
+
+// Format version 2 is decoded forever: the golden file must decode to the stored mesh.
+TEST(MeshCodec, GoldenVersion2) {
+  const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
+  SrMesh small = half_rough_sphere(3);
+  EncodeOptions o;
+  o.max_bytes = 3000;
+  o.segment.min_patch_faces = 4;
+  if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
+    auto e = encode_mesh(small.hierarchy, small.positions, o);
+    ASSERT_TRUE(e.ok());
+    std::ofstream(dir + "mesh_v2.srw", std::ios::binary) << e->file;
+    std::ofstream out(dir + "mesh_v2_decoded.txt");
+    out.precision(17);
+    for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  }
+  std::ifstream in(dir + "mesh_v2.srw", std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  ASSERT_FALSE(s.str().empty());
+  auto d = decode_mesh(bytes_of(s.str()), {}, "mesh_v2.srw");
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  std::ifstream expected(dir + "mesh_v2_decoded.txt");
+  size_t n = 0;
+  Vec3d p;
+  while (expected >> p.x >> p.y >> p.z) {
+    ASSERT_LT(n, d->positions.size());
+    EXPECT_LT(norm(d->positions[n] - p), 1e-12) << n;
+    ++n;
+  }
+  EXPECT_EQ(n, d->positions.size());
+}
+
+}  // namespace
+}  // namespace srwave
