@@ -18,7 +18,8 @@ struct EncodeArgs {
   double bpv = 0, psnr = 0;
   uint64_t bytes = 0;
   int clusters = 2, segment_level = -1, threads = 0, layers = 0;
-  int quantization_bits = 16, base_bits = 12;
+  size_t min_patch_faces = 0;  // 0: a sixteenth of the segmented level's faces (at least 16)
+  int quantization_bits = 16, base_bits = 0;
   int levels = 0;
   uint32_t base_vertices = 0;
   bool json = false, no_table = false;
@@ -50,6 +51,10 @@ int run_encode(const EncodeArgs& a) {
   o.border = *border;
   o.segment.clusters = a.clusters;
   o.segment.level = a.segment_level;
+  if (a.min_patch_faces) {
+    o.segment.min_patch_faces = a.min_patch_faces;
+    o.min_patch_share = 0;
+  }
   o.quantization_bits = a.quantization_bits;
   o.base_position_bits = a.base_bits;
   o.layers = a.layers;
@@ -126,12 +131,16 @@ void add_encode_command(CLI::App& app, CommandList& commands) {
   sub->add_option("--segment-level", a->segment_level,
                   "coarse level segmented into patches [default: J - 3, at least 0]")
       ->check(CLI::Range(0, kMaxLevels - 1));
+  sub->add_option("--min-patch-faces", a->min_patch_faces,
+                  "smaller patches (faces of the segmented level) merge into a neighbour "
+                  "[default: a sixteenth of that level's faces, at least 16]");
   sub->add_option("--quantization-bits", a->quantization_bits,
                   "quantisation floor: finest step = bbox diagonal / 2^bits")
       ->capture_default_str()
       ->check(CLI::Range(4, 24));
-  sub->add_option("--base-bits", a->base_bits, "Draco quantisation bits of the base mesh")
-      ->capture_default_str()
+  sub->add_option("--base-bits", a->base_bits,
+                  "Draco quantisation bits of the base mesh [default: 12 without a budget, else "
+                  "the best of 10, 12, 14]")
       ->check(CLI::Range(4, 24));
   sub->add_option("--layers", a->layers, "quality layers [default: from the coded size]")
       ->check(CLI::Range(1, 64));

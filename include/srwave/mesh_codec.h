@@ -35,10 +35,16 @@ namespace srwave {
 struct EncodeOptions {
   BorderRule border = BorderRule::kPBSym;
   SegmentOptions segment;  // level -1: automatic (J - 3, at least 0), clusters 2
+  // Patches with fewer faces than this share of the segmented level merge into a neighbour (on
+  // top of segment.min_patch_faces): every patch adds a border whose rule costs rate, so a few
+  // large patches compress better than many small ones. 0: segment.min_patch_faces alone.
+  double min_patch_share = 1.0 / 16;
   // Quantisation floor: the finest level's step is q = bbox diagonal / 2^quantization_bits;
   // coarser levels get q / w_j (w_j: synthesis gain weight). Everything is coded down to it.
   int quantization_bits = 16;
-  int base_position_bits = 12;  // Draco quantisation of the base mesh (raised if vertices merge)
+  // Draco quantisation of the base mesh (raised if vertices would merge). 0: automatic, 12
+  // without a budget, else the best of 10, 12 and 14 (each tried: three encodings).
+  int base_position_bits = 0;
   // Budgets (at most one): the file's size in bytes, or the smallest file whose PSNR against the
   // SR input (vertex RMS, bbox-diagonal peak) reaches target_psnr. None: the whole stream.
   uint64_t max_bytes = 0;

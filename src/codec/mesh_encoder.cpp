@@ -28,6 +28,8 @@ double seconds_since(Clock::time_point t) {
 }
 
 constexpr uint64_t kContainerFixed = format::kContainerHeaderBytes + 4;  // header + index CRC
+constexpr int kDefaultBasePositionBits = 12;
+constexpr int kBasePositionBitsCandidates[] = {10, 12, 14};
 constexpr uint64_t kChunkIndex = 10;  // a typical index entry (the fit loop corrects it)
 
 struct CodedStream {
@@ -51,6 +53,16 @@ RdCurve curve_of(const EncodedCoefficients& e) {
   return c;
 }
 
+// Estimated distortion of a stream cut after `bytes`: linear between the curve's points (a cut
+// inside a pass decodes the part of the pass it holds).
+double distortion_at(const RdCurve& c, uint64_t bytes) {
+  size_t i = 0;
+  while (i + 1 < c.bytes.size() && c.bytes[i + 1] <= bytes) ++i;
+  if (i + 1 == c.bytes.size() || c.bytes[i] == bytes) return c.distortion[i];
+  const double t = double(bytes - c.bytes[i]) / double(c.bytes[i + 1] - c.bytes[i]);
+  return c.distortion[i] + t * (c.distortion[i + 1] - c.distortion[i]);
+}
+
 Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const EncodeOptions& o) {
   if (h.levels() < 1)
     return make_error(ErrorCode::kNotSemiRegular, "the mesh has no subdivision level to code");
@@ -61,11 +73,13 @@ Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const En
   if (o.quantization_bits < 4 || o.quantization_bits > 24)
     return make_error(ErrorCode::kInvalidArgument, "quantisation bits must be in [4, 24]");
   if (o.base_position_bits < 4 || o.base_position_bits > 24)
-    return make_error(ErrorCode::kInvalidArgument, "base position bits must be in [4, 24]");
+    return make_error(ErrorCode::kInvalidArgument, "base position bits must be 0 or in [4, 24]");
   if (o.max_bytes && o.target_psnr > 0)
     return make_error(ErrorCode::kInvalidArgument, "give a byte budget or a PSNR target, not both");
   if (o.target_psnr < 0 || !std::isfinite(o.target_psnr))
     return make_error(ErrorCode::kInvalidArgument, "the PSNR target must be positive");
+  if (!(o.min_patch_share >= 0 && o.min_patch_share <= 1))
+    return make_error(ErrorCode::kInvalidArgument, "the minimum patch share must be in [0, 1]");
   if (o.layers < 0 || o.layers > 64)
     return make_error(ErrorCode::kInvalidArgument, "layers must be in [0, 64]");
   return Ok{};
@@ -90,7 +104,7 @@ class Encoder {
   void closed_loop();
   Status entropy_code();
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out);
-  std::vector<Vec3d> reconstruct_cut(const std::vector<uint32_t>& cut) const;
+  std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep) const;
 
   const SrHierarchy& input_h_;
   std::span<const Vec3d> input_positions_;
@@ -138,6 +152,9 @@ Status Encoder::prepare() {
     return make_error(
         ErrorCode::kInvalidArgument,
         fmt::format("segmentation level {} needs more than {} levels", so.level, levels));
+  if (o_.min_patch_share > 0)
+    so.min_patch_faces = std::max(so.min_patch_faces,
+                                  static_cast<size_t>(o_.min_patch_share * h.face_count[so.level]));
   auto seg = segment(h, global_detail, so);
   if (!seg) return seg.error();
   segmentation_ = std::move(seg.value());
@@ -215,11 +232,10 @@ Status Encoder::entropy_code() {
   return Ok{};
 }
 
-std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint32_t>& cut) const {
+std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) const {
   std::vector<std::span<const uint8_t>> bytes(streams_.size());
   for (size_t s = 0; s < streams_.size(); ++s)
-    bytes[s] =
-        std::span<const uint8_t>(streams_[s].encoded.bytes).first(streams_[s].curve.bytes[cut[s]]);
+    bytes[s] = std::span<const uint8_t>(streams_[s].encoded.bytes).first(keep[s]);
   std::vector<Vec3d> local(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
   // Streams written by this encoder always decode.
   (void)decode_streams(layouts_, bytes, {step_, 0.0}, local);
@@ -255,6 +271,9 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
       layers = static_cast<int>(
           std::clamp<uint64_t>(allocation.bytes / (256 * std::max<uint64_t>(nonempty, 1)), 1, 12));
     const auto cuts = quality_layers(curves, allocation, layers);
+    std::vector<double> final_distortion(streams_.size());
+    for (uint32_t s = 0; s < streams_.size(); ++s)
+      final_distortion[s] = distortion_at(curves[s], allocation.stream_bytes(curves, s));
 
     std::vector<Chunk> chunks;
     chunks.push_back({ChunkType::kHeader, 0, 0, header_});
@@ -263,16 +282,17 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
     DistortionTable distortion;
     for (const CodedStream& s : streams_)
       distortion.stream_initial.push_back(s.encoded.initial_distortion);
-    std::vector<uint32_t> previous(streams_.size(), 0);
+    std::vector<uint64_t> previous(streams_.size(), 0);
     for (int l = 0; l < layers; ++l)
       for (size_t s = 0; s < streams_.size(); ++s) {
-        const uint64_t from = curves[s].bytes[previous[s]], to = curves[s].bytes[cuts[l][s]];
+        const uint64_t from = previous[s], to = cuts[l][s];
         if (to <= from) continue;
         const auto& bytes = streams_[s].encoded.bytes;
         chunks.push_back({ChunkType::kCoefficients, static_cast<uint16_t>(l),
                           streams_[s].layout->id,
                           std::vector<uint8_t>(bytes.begin() + from, bytes.begin() + to)});
-        distortion.after_part.push_back(curves[s].distortion[cuts[l][s]]);
+        distortion.after_part.push_back(l + 1 == layers ? final_distortion[s]
+                                                        : distortion_at(curves[s], to));
         previous[s] = cuts[l][s];
       }
     const uint64_t parts = chunks.size() - 3;
@@ -304,13 +324,15 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
         sum.stream = id;
         sum.entries = static_cast<uint32_t>(layouts_[s].vertices.size());
         sum.cluster = id < segmentation_.patch_count() ? segmentation_.patch_cluster[id] : -1;
-        sum.coded_bytes = curves[s].bytes[allocation.cut[s]];
+        sum.coded_bytes = allocation.stream_bytes(curves, static_cast<uint32_t>(s));
         sum.full_bytes = streams_[s].encoded.bytes.size();
         sum.initial_distortion = streams_[s].encoded.initial_distortion;
-        sum.distortion = curves[s].distortion[allocation.cut[s]];
+        sum.distortion = final_distortion[s];
         out->streams.push_back(sum);
       }
-      out->reconstruction = reconstruct_cut(allocation.cut);
+      std::vector<uint64_t> keep(streams_.size());
+      for (uint32_t s = 0; s < streams_.size(); ++s) keep[s] = allocation.stream_bytes(curves, s);
+      out->reconstruction = reconstruct_cut(keep);
     }
     return file;
   }
@@ -386,7 +408,36 @@ Result<EncodedMesh> Encoder::run() {
 Result<EncodedMesh> encode_mesh(const SrHierarchy& hierarchy, std::span<const Vec3d> positions,
                                 const EncodeOptions& options) {
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  return arena.execute([&] { return Encoder(hierarchy, positions, options).run(); });
+  return arena.execute([&]() -> Result<EncodedMesh> {
+    const bool budgeted = options.max_bytes || options.target_psnr > 0;
+    if (options.base_position_bits > 0 || !budgeted) {
+      EncodeOptions o = options;
+      if (o.base_position_bits == 0) o.base_position_bits = kDefaultBasePositionBits;
+      return Encoder(hierarchy, positions, o).run();
+    }
+    // Under a budget the base quantisation error is not absorbed by the (truncated) details:
+    // it spreads through every level. Coarser bases leave more bytes for coefficients; the best
+    // trade-off depends on the mesh and the rate, so try a few and keep the best file.
+    std::optional<EncodedMesh> best;
+    std::optional<Error> first_error;
+    double best_score = -INFINITY;
+    for (int bits : kBasePositionBitsCandidates) {
+      EncodeOptions o = options;
+      o.base_position_bits = bits;
+      auto e = Encoder(hierarchy, positions, o).run();
+      if (!e) {
+        if (!first_error) first_error = e.error();
+        continue;
+      }
+      const double score = options.target_psnr > 0
+                               ? -double(e->file.size())
+                               : psnr_of(e->reconstruction, e->sr_positions,
+                                         bounding_box(e->sr_positions).diagonal());
+      if (score > best_score) best_score = score, best = std::move(e.value());
+    }
+    if (!best) return *first_error;
+    return std::move(*best);
+  });
 }
 
 }  // namespace srwave

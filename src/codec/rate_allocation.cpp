@@ -29,7 +29,7 @@ std::vector<uint32_t> lower_hull(const RdCurve& c) {
   return hull;
 }
 
-Allocation allocate(std::span<const RdCurve> curves, uint64_t budget) {
+Allocation allocate(std::span<const RdCurve> curves, uint64_t budget, uint64_t min_partial) {
   std::vector<Segment> segments;
   for (uint32_t s = 0; s < curves.size(); ++s) {
     const RdCurve& c = curves[s];
@@ -46,10 +46,12 @@ Allocation allocate(std::span<const RdCurve> curves, uint64_t budget) {
   Allocation out;
   out.cut.assign(curves.size(), 0);
   std::vector<bool> closed(curves.size(), false);
+  const Segment* steepest_rejected = nullptr;
   for (const Segment& seg : segments) {
     if (closed[seg.stream]) continue;
     if (seg.bytes > budget - out.bytes) {
       closed[seg.stream] = true;
+      if (!steepest_rejected) steepest_rejected = &seg;
       continue;
     }
     out.bytes += seg.bytes;
@@ -57,21 +59,28 @@ Allocation allocate(std::span<const RdCurve> curves, uint64_t budget) {
     out.taken.push_back(seg);
   }
   for (uint32_t s = 0; s < curves.size(); ++s) out.distortion += curves[s].distortion[out.cut[s]];
+  if (steepest_rejected && budget - out.bytes >= min_partial) {
+    out.partial_stream = steepest_rejected->stream;
+    out.partial_bytes = budget - out.bytes;
+    out.bytes = budget;
+    out.distortion -= std::isfinite(steepest_rejected->slope)
+                          ? steepest_rejected->slope * double(out.partial_bytes)
+                          : 0.0;
+  }
   return out;
 }
 
-std::vector<std::vector<uint32_t>> quality_layers(std::span<const RdCurve> curves,
+std::vector<std::vector<uint64_t>> quality_layers(std::span<const RdCurve> curves,
                                                   const Allocation& a, int layers) {
   layers = std::max(layers, 1);
-  std::vector<std::vector<uint32_t>> cuts(layers, std::vector<uint32_t>(curves.size(), 0));
-  if (a.taken.empty()) return cuts;
+  std::vector<std::vector<uint64_t>> cuts(layers, std::vector<uint64_t>(curves.size(), 0));
   // Thresholds in log slope between the steepest finite and the flattest taken segment.
   double hi = 0, lo = INFINITY;
   for (const Segment& s : a.taken)
     if (std::isfinite(s.slope) && s.slope > 0)
       hi = std::max(hi, s.slope), lo = std::min(lo, s.slope);
   const double span = hi > lo ? std::log(hi / lo) : 0;
-  std::vector<uint32_t> current(curves.size(), 0);
+  std::vector<uint64_t> current(curves.size(), 0);
   int layer = 0;
   for (const Segment& s : a.taken) {
     int l = layers - 1;
@@ -82,8 +91,9 @@ std::vector<std::vector<uint32_t>> quality_layers(std::span<const RdCurve> curve
     // Segments come by decreasing slope, so layers never go back.
     l = std::max(l, layer);
     for (; layer < l; ++layer) cuts[layer] = current;
-    current[s.stream] = s.to_point;
+    current[s.stream] = curves[s.stream].bytes[s.to_point];
   }
+  if (a.partial_stream != UINT32_MAX) current[a.partial_stream] += a.partial_bytes;
   for (; layer < layers; ++layer) cuts[layer] = current;
   return cuts;
 }

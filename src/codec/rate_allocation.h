@@ -37,17 +37,28 @@ struct Segment {
 struct Allocation {
   std::vector<uint32_t> cut;   // per stream: chosen point (index into its curve)
   std::vector<Segment> taken;  // in order of decreasing slope
-  uint64_t bytes = 0;
+  // The bytes left over go to the steepest segment that did not fit: a prefix of it (any prefix
+  // of a stream decodes). Its gain is estimated linearly along the segment.
+  uint32_t partial_stream = UINT32_MAX;
+  uint64_t partial_bytes = 0;
+  uint64_t bytes = 0;  // including the partial segment
   double distortion = 0;
+
+  // Bytes of stream s that the allocation keeps.
+  uint64_t stream_bytes(std::span<const RdCurve> curves, uint32_t s) const {
+    return curves[s].bytes[cut[s]] + (s == partial_stream ? partial_bytes : 0);
+  }
 };
 
-// The best cuts within `budget` bytes (UINT64_MAX: everything).
-Allocation allocate(std::span<const RdCurve> curves, uint64_t budget);
+// The best cuts within `budget` bytes (UINT64_MAX: everything); leftover bytes of at least
+// `min_partial` go to a partial segment.
+Allocation allocate(std::span<const RdCurve> curves, uint64_t budget, uint64_t min_partial = 16);
 
 // Splits the taken segments into at most `layers` quality layers by slope (geometric thresholds
-// between the steepest and the flattest). Returns per layer, per stream, the cut point at the end
-// of the layer; a stream's cuts do not decrease from layer to layer.
-std::vector<std::vector<uint32_t>> quality_layers(std::span<const RdCurve> curves,
+// between the steepest and the flattest; the partial segment joins the last layer). Returns per
+// layer, per stream, the bytes kept at the end of the layer; they do not decrease from layer to
+// layer, and the last layer's are the allocation's.
+std::vector<std::vector<uint64_t>> quality_layers(std::span<const RdCurve> curves,
                                                   const Allocation& allocation, int layers);
 
 }  // namespace srwave::codec
