@@ -45,27 +45,22 @@ Allocation allocate(std::span<const RdCurve> curves, uint64_t budget, uint64_t m
                    [](const Segment& a, const Segment& b) { return a.slope > b.slope; });
   Allocation out;
   out.cut.assign(curves.size(), 0);
-  std::vector<bool> closed(curves.size(), false);
-  const Segment* steepest_rejected = nullptr;
+  const Segment* first_rejected = nullptr;
   for (const Segment& seg : segments) {
-    if (closed[seg.stream]) continue;
     if (seg.bytes > budget - out.bytes) {
-      closed[seg.stream] = true;
-      if (!steepest_rejected) steepest_rejected = &seg;
-      continue;
+      first_rejected = &seg;
+      break;
     }
     out.bytes += seg.bytes;
     out.cut[seg.stream] = seg.to_point;
     out.taken.push_back(seg);
   }
   for (uint32_t s = 0; s < curves.size(); ++s) out.distortion += curves[s].distortion[out.cut[s]];
-  if (steepest_rejected && budget - out.bytes >= min_partial) {
-    out.partial_stream = steepest_rejected->stream;
+  if (first_rejected && budget - out.bytes >= min_partial) {
+    out.partial_stream = first_rejected->stream;
     out.partial_bytes = budget - out.bytes;
     out.bytes = budget;
-    out.distortion -= std::isfinite(steepest_rejected->slope)
-                          ? steepest_rejected->slope * double(out.partial_bytes)
-                          : 0.0;
+    out.distortion -= first_rejected->slope * double(out.partial_bytes);
   }
   return out;
 }

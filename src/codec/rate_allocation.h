@@ -8,8 +8,9 @@
 //
 // Each stream offers cut points (bytes, distortion), the first being (0, initial distortion).
 // Allocation takes hull segments in order of decreasing slope (distortion removed per byte)
-// while they fit the budget; a stream whose next segment does not fit is closed, so the cut of
-// every stream stays on its hull and the choice is Lagrangian-optimal for the budget it uses.
+// while they fit the budget, then gives the bytes left to a prefix of the next segment (any
+// prefix of a stream decodes). Every stream's cut is a hull point (or just past one), the
+// choice is Lagrangian-optimal at every slope threshold, and it grows with the budget.
 #pragma once
 
 #include <cstdint>
@@ -37,8 +38,8 @@ struct Segment {
 struct Allocation {
   std::vector<uint32_t> cut;   // per stream: chosen point (index into its curve)
   std::vector<Segment> taken;  // in order of decreasing slope
-  // The bytes left over go to the steepest segment that did not fit: a prefix of it (any prefix
-  // of a stream decodes). Its gain is estimated linearly along the segment.
+  // The bytes left over go to a prefix of the first segment that did not fit; its gain is
+  // estimated linearly along the segment.
   uint32_t partial_stream = UINT32_MAX;
   uint64_t partial_bytes = 0;
   uint64_t bytes = 0;  // including the partial segment
