@@ -1,0 +1,156 @@
+// The codec commands end to end: srwave encode / decode / info on .srw files.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "sr_test_util.h"
+#include "srwave/mesh_io.h"
+#include "srwave/shapes.h"
+#include "test_support.h"
+
+namespace srwave {
+namespace {
+
+using testing::run_cli;
+using testing::sample_mesh;
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+void write_bytes(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
+// One line on stderr naming the file, exit status 1.
+void expect_bad_data(const testing::CliResult& r, const std::string& file,
+                     const std::string& words) {
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(words), std::string::npos) << r.err;
+}
+
+// A noisy SR sphere (4 levels over an icosahedron), written in a shuffled vertex order.
+const std::string& sr_sample() {
+  static const std::string path = [] {
+    testing::SrMesh sr = testing::subdivide(shapes::icosahedron(), 4, Predictor::kButterfly);
+    for (Vec3d& p : sr.positions) p = normalized(p);
+    testing::add_noise(sr.positions, 0.004, 11);
+    TriMesh mesh = finest_mesh(sr.hierarchy, sr.positions);
+    const std::string file = testing::temp_dir() + "/sphere_sr.ply";
+    EXPECT_TRUE(write_mesh(file, mesh).ok());
+    return file;
+  }();
+  return path;
+}
+
+TEST(CodecCli, EncodeDecodeInfoRoundTrip) {
+  const std::string dir = testing::temp_dir();
+  const std::string srw = dir + "/s.srw", out = dir + "/s.ply";
+  auto enc = run_cli({"encode", sr_sample(), "-o", srw, "--bytes", "6000", "--json"});
+  ASSERT_EQ(enc.exit_code, 0) << enc.err;
+  const auto j = nlohmann::json::parse(enc.out);
+  EXPECT_LE(j["bytes"].get<uint64_t>(), 6000u);
+  EXPECT_EQ(j["bytes"].get<uint64_t>(), slurp(srw).size());
+  EXPECT_EQ(j["levels"], 4);
+  EXPECT_FALSE(j["input"]["remeshed"].get<bool>());
+  EXPECT_GT(j["psnr_vs_sr_db"].get<double>(), 40);
+
+  auto dec = run_cli({"decode", srw, "-o", out, "--json"});
+  ASSERT_EQ(dec.exit_code, 0) << dec.err;
+  auto mesh = read_mesh(out);
+  ASSERT_TRUE(mesh.ok());
+  EXPECT_EQ(mesh->vertex_count(), 2562u);
+  EXPECT_EQ(mesh->face_count(), 5120u);
+
+  auto info = run_cli({"info", srw, "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  const auto i = nlohmann::json::parse(info.out);
+  EXPECT_EQ(i["levels"], 4);
+  EXPECT_EQ(i["vertices"], 2562);
+  EXPECT_EQ(i["bytes"].get<uint64_t>(), slurp(srw).size());
+  ASSERT_FALSE(i["parts"].empty());
+  EXPECT_TRUE(i["parts"][0].contains("estimated_distortion"));
+  auto text = run_cli({"info", srw});
+  ASSERT_EQ(text.exit_code, 0);
+  EXPECT_NE(text.out.find("truncation points"), std::string::npos);
+}
+
+TEST(CodecCli, PrefixesPatchBudgetsAndUndecodedPrediction) {
+  const std::string dir = testing::temp_dir();
+  const std::string srw = dir + "/s.srw";
+  ASSERT_EQ(run_cli({"encode", sr_sample(), "-o", srw}).exit_code, 0);
+  const uint64_t size = slurp(srw).size();
+  auto half =
+      run_cli({"decode", srw, "-o", dir + "/h.ply", "--bytes", std::to_string(size / 2), "--json"});
+  ASSERT_EQ(half.exit_code, 0) << half.err;
+  const auto j = nlohmann::json::parse(half.out);
+  EXPECT_TRUE(j["truncated"].get<bool>());
+  EXPECT_EQ(j["bytes_used"].get<uint64_t>(), size / 2);
+  auto patches = run_cli(
+      {"decode", srw, "-o", dir + "/p.ply", "--patches", "0:all,*:0", "--undecoded", "none"});
+  EXPECT_EQ(patches.exit_code, 0) << patches.err;
+  EXPECT_EQ(run_cli({"decode", srw, "-o", dir + "/p.ply", "--patches", "zero:all"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"decode", srw, "-o", dir + "/p.ply", "--undecoded", "loop"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"decode", srw, "-o", dir + "/p.ply", "--bytes", "10", "--bpv", "1"}).exit_code,
+            2);
+}
+
+TEST(CodecCli, IrregularInputIsRemeshedFirst) {
+  const std::string dir = testing::temp_dir();
+  auto enc = run_cli({"encode", sample_mesh("elephant.off"), "-o", dir + "/e.srw", "--bpv", "16",
+                      "--levels", "3", "--base-vertices", "100", "--json"});
+  ASSERT_EQ(enc.exit_code, 0) << enc.err;
+  const auto j = nlohmann::json::parse(enc.out);
+  EXPECT_TRUE(j["input"]["remeshed"].get<bool>());
+  EXPECT_EQ(j["levels"], 3);
+  // 16 bits per input vertex.
+  EXPECT_LE(j["bytes"].get<double>(), 16.0 * j["input"]["vertices"].get<double>() / 8);
+  EXPECT_EQ(j["base_vertices"], 100);
+}
+
+TEST(CodecCli, BadInputAndUsage) {
+  const std::string dir = testing::temp_dir();
+  const std::string srw = dir + "/s.srw";
+  ASSERT_EQ(run_cli({"encode", sr_sample(), "-o", srw, "--bytes", "5000"}).exit_code, 0);
+  const std::string good = slurp(srw);
+  EXPECT_EQ(run_cli({"encode", sr_sample(), "-o", srw, "--bytes", "100", "--bpv", "2"}).exit_code,
+            2);
+  auto tiny = run_cli({"encode", sr_sample(), "-o", dir + "/t.srw", "--bytes", "50"});
+  EXPECT_EQ(tiny.exit_code, 2);
+  EXPECT_NE(tiny.err.find("below"), std::string::npos) << tiny.err;
+  expect_bad_data(run_cli({"encode", dir + "/missing.ply", "-o", srw}), "missing.ply", "");
+  // Non-manifold input: neither SR nor remeshable.
+  const std::string nm = dir + "/nonmanifold.off";
+  write_bytes(nm, "OFF\n5 3 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n3 0 1 2\n3 1 0 3\n3 0 1 4\n");
+  expect_bad_data(run_cli({"encode", nm, "-o", dir + "/nm.srw"}), "nonmanifold.off", "manifold");
+
+  // Damaged .srw files: truncated header, wrong magic, a flipped byte, garbage. A failed decode
+  // leaves an existing output file alone.
+  const std::string out = dir + "/keep.ply";
+  write_bytes(out, "precious");
+  const std::string bad = dir + "/bad.srw";
+  write_bytes(bad, good.substr(0, 12));
+  expect_bad_data(run_cli({"decode", bad, "-o", out}), "bad.srw", "truncated");
+  write_bytes(bad, "XXXX" + good.substr(4));
+  expect_bad_data(run_cli({"decode", bad, "-o", out}), "bad.srw", "magic");
+  std::string flipped = good;
+  flipped[good.size() - 3] ^= 0x40;
+  write_bytes(bad, flipped);
+  expect_bad_data(run_cli({"decode", bad, "-o", out}), "bad.srw", "checksum");
+  std::mt19937 rng(5);
+  std::string garbage(3000, '\0');
+  for (char& c : garbage) c = static_cast<char>(rng());
+  write_bytes(bad, garbage);
+  expect_bad_data(run_cli({"decode", bad, "-o", out}), "bad.srw", "");
+  expect_bad_data(run_cli({"info", bad}), "bad.srw", "");
+  EXPECT_EQ(slurp(out), "precious");
+}
+
+}  // namespace
+}  // namespace srwave
