@@ -69,6 +69,18 @@ const EncodedMesh& full_encoding() {
   return e;
 }
 
+// The encoder's table of Butterfly synthesis gains is the measured one (10 digits), and the
+// gain grows by 4 per level in the limit.
+TEST(MeshCodec, SynthesisGainTableMatchesMeasurement) {
+  const std::vector<double> measured = measure_butterfly_synthesis_gains(6);
+  ASSERT_EQ(measured.size(), 7u);
+  for (int l = 0; l <= 6; ++l)
+    EXPECT_NEAR(butterfly_synthesis_gain(l), measured[l], 1e-8 * measured[l]) << l;
+  EXPECT_NEAR(measured[6] / measured[5], 4.0, 1e-5);
+  EXPECT_DOUBLE_EQ(butterfly_synthesis_gain(9), 64 * butterfly_synthesis_gain(6));
+  EXPECT_GT(measured[1], 1.0);  // not orthogonal: an error grows through synthesis
+}
+
 TEST(MeshCodec, FullRateIsWithinTheQuantisationFloor) {
   const EncodedMesh& e = full_encoding();
   ASSERT_GE(e.patch_count, 2u) << "the sample should have patches";

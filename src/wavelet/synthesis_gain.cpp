@@ -13,7 +13,7 @@
 namespace srwave {
 
 namespace {
-// measure_butterfly_synthesis_gains(6), rounded to 10 digits (tests/test_codec_mesh.cpp checks
+// measure_butterfly_synthesis_gains(6), rounded to 10 digits (tests/test_mesh_codec.cpp checks
 // it). The ratio of successive gains tends to 4 (the finest mesh has 4 times the vertices of the
 // level above and the limit function is smooth), reached to 1e-6 at L = 6.
 constexpr double kGain[] = {1.0,        2.640625,    10.07763672, 40.164011,
