@@ -146,7 +146,8 @@ void add_encode_command(CLI::App& app, CommandList& commands) {
       ->check(CLI::Range(1, 64));
   sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
       ->check(CLI::Range(1, kMaxLevels));
-  sub->add_option("--base-vertices", a->base_vertices, "remeshing: base complex vertices")
+  sub->add_option("--base-vertices", a->base_vertices,
+                  "remeshing: base complex vertices [default: input vertices / 64, in [64, 512]]")
       ->check(CLI::Range(4u, 1u << 24));
   sub->add_flag("--no-rd-table", a->no_table, "omit the table of estimated distortions");
   sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -11,6 +12,10 @@
 #include "srwave/topology.h"
 
 namespace srwave::cli {
+
+uint32_t codec_base_vertices(size_t input_vertices) {
+  return static_cast<uint32_t>(std::clamp<size_t>(input_vertices / 64, 64, 512));
+}
 
 Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options) {
   using Clock = std::chrono::steady_clock;
@@ -52,6 +57,9 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options) {
                    static_cast<int>(100 * f + 0.5), stage);
       std::fflush(stderr);
     };
+  if (options.base_vertices == 0)
+    options.base_vertices = std::min<uint32_t>(codec_base_vertices(in.original.vertex_count()),
+                                               static_cast<uint32_t>(in.original.vertex_count()));
   t = Clock::now();
   auto remeshed = remesh(in.original, options, path);
   if (tty) std::fprintf(stderr, "\r%*s\r", 70, "");
