@@ -21,6 +21,7 @@ namespace srwave {
 namespace {
 
 constexpr size_t kChunkSamples = 4096;  // fixed: part of what makes the result reproducible
+constexpr size_t kNoHint = ~size_t{0};
 
 uint64_t mix64(uint64_t x) {  // splitmix64 finaliser
   x += 0x9e3779b97f4a7c15ull;
@@ -113,12 +114,15 @@ DirectedDistance directed(const TriMesh& x, const SurfaceIndex& y, size_t count,
                                    plan.offset.begin() - 1);
     Partial p;
     SurfaceIndex::Hit hint;
-    bool have_hint = false;
+    size_t hint_face = kNoHint;
     for (uint64_t j = begin; j < end; ++j) {
       while (plan.offset[f + 1] <= j) ++f;
       const Vec3d q = sample_point(x, static_cast<uint32_t>(f), j, options.seed);
-      hint = have_hint ? y.closest(q, hint) : y.closest(q);
-      have_hint = true;
+      // The previous hit is a good start only within the same triangle of X: the next triangle
+      // in file order may be anywhere, and a far hint makes the tree search a large ball (on a
+      // dense Y that cost ~40 us per query). Elsewhere the index's own nearest-point hint.
+      hint = hint_face == f ? y.closest(q, hint) : y.closest(q);
+      hint_face = f;
       const double d = hint.distance > zero ? hint.distance : 0.0;
       const double w = plan.area[f] / static_cast<double>(plan.offset[f + 1] - plan.offset[f]);
       p.sum_d2 += w * d * d;
