@@ -14,7 +14,7 @@ namespace srwave::cli {
 namespace {
 
 struct EncodeArgs {
-  std::string input, output, border = "pbsym";
+  std::string input, output, border = "pbsym", remesh = "auto";
   double bpv = 0, psnr = 0;
   uint64_t bytes = 0;
   int clusters = 2, segment_level = -1, threads = 0, layers = 0;
@@ -45,7 +45,9 @@ int run_encode(const EncodeArgs& a) {
   remesh.base_vertices = a.base_vertices;
   remesh.evaluate = false;
   remesh.threads = a.threads;
-  auto in = load_sr_input(a.input, remesh);
+  auto policy = parse_remesh_policy(a.remesh);
+  if (!policy) return report_error(policy.error());
+  auto in = load_sr_input(a.input, remesh, *policy);
   if (!in) return report_error(in.error());
   EncodeOptions o;
   o.border = *border;
@@ -147,8 +149,13 @@ void add_encode_command(CLI::App& app, CommandList& commands) {
   sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", a->base_vertices,
-                  "remeshing: base complex vertices [default: input vertices / 64, in [64, 512]]")
+                  "remeshing: base complex vertices [default: the smallest of V/64, 2V/64, ... (at "
+                  "least 64, at most V/4) within 1.5 % of the diagonal of every input vertex]")
       ->check(CLI::Range(4u, 1u << 24));
+  sub->add_option("--remesh", a->remesh,
+                  "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
+                  "never (SR input only)")
+      ->capture_default_str();
   sub->add_flag("--no-rd-table", a->no_table, "omit the table of estimated distortions");
   sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
       ->capture_default_str()

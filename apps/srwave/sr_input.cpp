@@ -13,11 +13,34 @@
 
 namespace srwave::cli {
 
-uint32_t codec_base_vertices(size_t input_vertices) {
-  return static_cast<uint32_t>(std::clamp<size_t>(input_vertices / 64, 64, 512));
+Result<uint32_t> codec_base_vertices(const TriMesh& input, const RemeshOptions& options,
+                                     const std::string& name) {
+  const uint32_t vertices = static_cast<uint32_t>(input.vertex_count());
+  const uint32_t largest = std::max<uint32_t>(vertices / 4, 4);
+  uint32_t base = std::min(std::max<uint32_t>(vertices / 64, 64), largest);
+  // The base error does not depend on the levels: trial runs with one level are cheap.
+  RemeshOptions trial = options;
+  trial.levels = 1;
+  trial.evaluate = false;
+  trial.progress = nullptr;
+  for (;;) {
+    trial.base_vertices = base;
+    auto r = remesh(input, trial, name);
+    if (!r) return r.error();
+    if (r->report.base_error <= kCodecBaseTolerance || base >= largest) return base;
+    base = std::min(2 * base, largest);
+  }
 }
 
-Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options) {
+Result<RemeshPolicy> parse_remesh_policy(const std::string& name) {
+  if (name == "auto") return RemeshPolicy::kAuto;
+  if (name == "always") return RemeshPolicy::kAlways;
+  if (name == "never") return RemeshPolicy::kNever;
+  return make_error(ErrorCode::kInvalidArgument,
+                    "--remesh: expected auto, always or never, got '" + name + "'");
+}
+
+Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, RemeshPolicy policy) {
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -29,8 +52,13 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options) {
   in.original = std::move(mesh.value());
   in.seconds_read = since(t);
   t = Clock::now();
-  auto detected = detect_hierarchy(in.original, {}, path);
+  Result<DetectedHierarchy> detected =
+      make_error(ErrorCode::kNotSemiRegular, path + ": remeshing asked for");
+  if (policy != RemeshPolicy::kAlways) detected = detect_hierarchy(in.original, {}, path);
   in.seconds_detect = since(t);
+  if (!detected && policy == RemeshPolicy::kNever) return detected.error();
+  if (detected && policy == RemeshPolicy::kAuto && detected->hierarchy.levels() < kMinCodecLevels)
+    detected = make_error(ErrorCode::kNotSemiRegular, path + ": too few levels to code as is");
   if (detected) {
     in.hierarchy = std::move(detected->hierarchy);
     in.positions.resize(in.hierarchy.total_vertex_count());
@@ -57,10 +85,12 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options) {
                    static_cast<int>(100 * f + 0.5), stage);
       std::fflush(stderr);
     };
-  if (options.base_vertices == 0)
-    options.base_vertices = std::min<uint32_t>(codec_base_vertices(in.original.vertex_count()),
-                                               static_cast<uint32_t>(in.original.vertex_count()));
   t = Clock::now();
+  if (options.base_vertices == 0) {
+    auto base = codec_base_vertices(in.original, options, path);
+    if (!base) return base.error();
+    options.base_vertices = *base;
+  }
   auto remeshed = remesh(in.original, options, path);
   if (tty) std::fprintf(stderr, "\r%*s\r", 70, "");
   if (!remeshed) return remeshed.error();

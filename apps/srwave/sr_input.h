@@ -17,14 +17,30 @@ struct SrInput {
   double seconds_read = 0, seconds_detect = 0, seconds_remesh = 0;
 };
 
-// The base size the codec asks the remesher for when the user gives none: every base vertex
-// costs about 5 bytes in the file (Draco, 12 bits), so a small base with more levels codes far
-// better than the remesher's own default (chosen for the remeshing error alone): V / 64 within
-// [64, 512] (fandisk: 101 vertices, 5 levels, 80.8 dB, against 1200 vertices, 3 levels, 78.4 dB).
-uint32_t codec_base_vertices(size_t input_vertices);
+// The base size the codec asks the remesher for when the user gives none. Every base vertex
+// costs about 5 bytes of the file (Draco, 12 bits), so the codec wants the smallest base that
+// still remeshes well: it starts at V / 64 (at least 64) and doubles (up to V / 4) while the
+// base complex is farther than kCodecBaseTolerance of the diagonal from some input vertex.
+// Measured: fandisk 101 vertices (1.24 %, 5 levels, 80.8 dB; the remesher's own default, 1200
+// vertices, gives 78.4 dB), bunny00 512 (1.16 %, 88.5 dB); camel at 152 (5.6 %) or armadillo at
+// 406 (4.0 %) fall to 51-59 dB, elephant at 256 (2.6 %) to 63.9 dB, at 400 (0.97 %) 74.1 dB.
+inline constexpr double kCodecBaseTolerance = 0.015;
+Result<uint32_t> codec_base_vertices(const TriMesh& input, const RemeshOptions& options,
+                                     const std::string& name);
 
-// Reads `path`; if it has subdivision connectivity it is used as it is, else it is remeshed
-// with `options` (base size codec_base_vertices when 0; a progress bar on a terminal).
-Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options);
+enum class RemeshPolicy {
+  kAuto,    // SR meshes of at least kMinCodecLevels levels as they are, anything else remeshed
+  kAlways,  // remesh even an SR mesh
+  kNever,   // SR meshes only (any level count); an irregular mesh is an error
+};
+// Fewer levels leave most vertices in the base, which codes poorly (the CGAL camel is an SR
+// mesh of 1 level over 2444 base vertices).
+inline constexpr int kMinCodecLevels = 3;
+Result<RemeshPolicy> parse_remesh_policy(const std::string& name);
+
+// Reads `path`; SR meshes are used as they are, others remeshed with `options` (base size
+// codec_base_vertices when 0; a progress bar on a terminal), as `policy` says.
+Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options,
+                              RemeshPolicy policy = RemeshPolicy::kAuto);
 
 }  // namespace srwave::cli
