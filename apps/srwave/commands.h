@@ -36,5 +36,6 @@ void add_segment_command(CLI::App& app, CommandList& commands);
 void add_experiment_command(CLI::App& app, CommandList& commands);
 void add_encode_command(CLI::App& app, CommandList& commands);
 void add_decode_command(CLI::App& app, CommandList& commands);
+void add_rd_command(CLI::App& app, CommandList& commands);
 
 }  // namespace srwave::cli

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   add_experiment_command(app, commands);
   add_encode_command(app, commands);
   add_decode_command(app, commands);
+  add_rd_command(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

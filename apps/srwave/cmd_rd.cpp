@@ -1,0 +1,584 @@
+// srwave rd IN [--bpv LIST] [--draco [--draco-bits LIST]] -o RD.csv [--plot RD.png] [--json]
+//
+// Rate-distortion curve of srwave (encode at each budget, decode the file, measure) and, with
+// --draco, of Draco on the original input, measured the same way in the same run.
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <stdlib.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
+#include "codec_cli.h"
+#include "commands.h"
+#include "sr_input.h"
+#include "srwave/draco_mesh.h"
+#include "srwave/file_util.h"
+#include "srwave/mesh_codec.h"
+#include "srwave/metrics.h"
+
+namespace srwave::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct RdArgs {
+  std::string input, output, plot, border = "pbsym";
+  std::string bpv = "0.25,0.5,1,2,4,8", draco_bits = "6,7,8,9,10,11,12,13,14";
+  std::string remesh = "auto";
+  bool draco = false, full = false, json = false;
+  int clusters = 2, segment_level = -1, threads = 0;
+  int quantization_bits = EncodeOptions{}.quantization_bits;
+  int base_bits = EncodeOptions{}.base_position_bits;
+  int levels = 0;
+  uint32_t base_vertices = 0;
+  size_t samples = 0;
+};
+
+// One measured point of a curve.
+struct RdPoint {
+  std::string codec;  // "srwave" or "draco"
+  std::string param;  // srwave: the asked bits per input vertex ("full": no budget); draco: bits
+  uint64_t bytes = 0;
+  double bpv = 0;               // bits per vertex of the original input
+  double psnr_input = 0;        // surface distance against the original input
+  double hausdorff_rel = 0;     // against the input, fraction of its bbox diagonal
+  double psnr_sr = kNaN;        // srwave: vertex PSNR against the SR mesh it coded
+  double decode_deviation = 0;  // srwave: max |decoded - encoder's reconstruction| / diagonal
+  double encode_s = 0, decode_s = 0;
+};
+
+// Where srwave's curve reaches the PSNR of one Draco point.
+struct Match {
+  const RdPoint* draco = nullptr;
+  double target_ratio = kNaN;  // the targets: 1/3 at 8 bits, 2/3 at 10 bits
+  bool reached = false;
+  bool upper_bound = false;  // reached at srwave's lowest rate already: bytes is an upper bound
+  double srwave_bytes = kNaN, ratio = kNaN;
+  double best_psnr = kNaN;     // srwave's best PSNR against the input
+  bool floor_limited = false;  // Draco's PSNR is above the remeshing floor
+};
+
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+Error usage(std::string message) {
+  return make_error(ErrorCode::kInvalidArgument, std::move(message));
+}
+
+// "a,b,c" -> numbers in [lo, hi] (integers when `integer`), sorted, without repeats.
+Result<std::vector<double>> parse_list(const std::string& option, const std::string& text,
+                                       double lo, double hi, bool integer) {
+  const std::string expected =
+      integer ? fmt::format("integers in [{}, {}]", lo, hi) : std::string("positive numbers");
+  auto bad = [&](const std::string& item) {
+    return usage(
+        fmt::format("{}: expected a comma-separated list of {}, got '{}'", option, expected, item));
+  };
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(x) || x < lo ||
+        x > hi || (integer && x != std::floor(x)) || (!integer && !(x > 0)))
+      return bad(item);
+    values.push_back(x);
+  }
+  if (values.empty() || text.back() == ',') return bad(text);
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
+  return values;
+}
+
+// Vertex PSNR of `test` against `ref` (same order), peak: the bbox diagonal of `ref`.
+double vertex_psnr_db(std::span<const Vec3d> ref, std::span<const Vec3d> test) {
+  double squared = 0;
+  for (size_t v = 0; v < ref.size(); ++v) squared += squared_norm(test[v] - ref[v]);
+  if (squared == 0) return std::numeric_limits<double>::infinity();
+  const double diagonal = bounding_box({ref.begin(), ref.end()}).diagonal();
+  return 10 * std::log10(diagonal * diagonal * double(ref.size()) / squared);
+}
+
+// log(bytes) interpolated linearly in PSNR between the two srwave points around `psnr`; the
+// first crossing of the curve in order of bytes.
+void find_crossing(const std::vector<const RdPoint*>& curve, Match& m) {
+  const double target = m.draco->psnr_input;
+  for (const RdPoint* p : curve)
+    if (!(m.best_psnr >= p->psnr_input)) m.best_psnr = p->psnr_input;
+  if (curve.empty() || !(m.best_psnr >= target)) return;
+  m.reached = true;
+  if (curve.front()->psnr_input >= target) {
+    m.upper_bound = true;
+    m.srwave_bytes = double(curve.front()->bytes);
+  } else {
+    for (size_t i = 1; i < curve.size(); ++i) {
+      const RdPoint &a = *curve[i - 1], &b = *curve[i];
+      if (!(b.psnr_input >= target)) continue;
+      const double t = (target - a.psnr_input) / (b.psnr_input - a.psnr_input);
+      m.srwave_bytes = std::exp(std::log(double(a.bytes)) +
+                                t * (std::log(double(b.bytes)) - std::log(double(a.bytes))));
+      break;
+    }
+  }
+  m.ratio = m.srwave_bytes / double(m.draco->bytes);
+}
+
+std::string number(double x, int digits) {
+  if (std::isnan(x)) return "";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  return fmt::format("{:.{}f}", x, digits);
+}
+
+std::string rd_csv(const std::vector<RdPoint>& points, const DistanceReport& floor) {
+  std::string csv =
+      "codec,param,bytes,bpv,psnr_input_db,psnr_sr_db,hausdorff_rel,encode_s,decode_s\n";
+  // The SR mesh itself against the input: the remeshing floor (no bytes, no coding).
+  csv += fmt::format("sr_mesh,floor,,,{},,{},,\n", number(floor.psnr_db, 4),
+                     number(floor.hausdorff_relative, 8));
+  for (const RdPoint& p : points)
+    csv += fmt::format("{},{},{},{},{},{},{},{},{}\n", p.codec, p.param, p.bytes, number(p.bpv, 5),
+                       number(p.psnr_input, 4), number(p.psnr_sr, 4), number(p.hausdorff_rel, 8),
+                       number(p.encode_s, 4), number(p.decode_s, 4));
+  return csv;
+}
+
+std::string match_text(const Match& m, double floor_psnr) {
+  const RdPoint& d = *m.draco;
+  std::string s = fmt::format("at Draco's {}-bit PSNR ({:.2f} dB, {} bytes, {:.3f} bpv): ", d.param,
+                              d.psnr_input, d.bytes, d.bpv);
+  if (m.reached) {
+    s += fmt::format("srwave {}{:.0f} bytes, ratio {}{:.3f}", m.upper_bound ? "<= " : "",
+                     m.srwave_bytes, m.upper_bound ? "<= " : "", m.ratio);
+    if (!std::isnan(m.target_ratio))
+      s += fmt::format(" (target <= {:.3f}: {})", m.target_ratio,
+                       m.ratio <= m.target_ratio ? "pass" : "fail");
+  } else {
+    s += fmt::format("srwave never reaches it (best {:.2f} dB, {:.2f} dB short); ", m.best_psnr,
+                     d.psnr_input - m.best_psnr);
+    s += m.floor_limited
+             ? fmt::format("the remeshing floor ({:.2f} dB) is {:.2f} dB below it", floor_psnr,
+                           d.psnr_input - floor_psnr)
+             : fmt::format("the remeshing floor ({:.2f} dB) is above it: higher rates needed",
+                           floor_psnr);
+  }
+  return s;
+}
+
+nlohmann::json match_json(const Match& m) {
+  return {{"draco_bits", std::stoi(m.draco->param)},
+          {"draco_bytes", m.draco->bytes},
+          {"draco_bpv", m.draco->bpv},
+          {"draco_psnr_db", finite_or_null(m.draco->psnr_input)},
+          {"reached", m.reached},
+          {"upper_bound", m.upper_bound},
+          {"srwave_bytes", finite_or_null(m.srwave_bytes)},
+          {"ratio", finite_or_null(m.ratio)},
+          {"target_ratio", finite_or_null(m.target_ratio)},
+          {"pass", m.reached && !std::isnan(m.target_ratio) && m.ratio <= m.target_ratio},
+          {"srwave_best_psnr_db", finite_or_null(m.best_psnr)},
+          {"floor_limited", m.floor_limited}};
+}
+
+// Quotes a string for a gnuplot single-quoted literal.
+std::string gp_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
+  return q + "'";
+}
+
+// Runs `gnuplot script` with its output in `log`; returns its exit status (127: not found).
+int run_gnuplot(const std::string& script, const std::string& log) {
+  const pid_t pid = ::fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    if (fd >= 0) {
+      ::dup2(fd, STDOUT_FILENO);
+      ::dup2(fd, STDERR_FILENO);
+      ::close(fd);
+    }
+    ::execlp("gnuplot", "gnuplot", script.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  if (::waitpid(pid, &status, 0) < 0) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// A temporary folder, removed with everything in it when this goes out of scope.
+struct TempFolder {
+  std::filesystem::path path;
+  TempFolder() {
+    std::error_code ec;
+    std::string pattern = (std::filesystem::temp_directory_path(ec) / "srwave-rd-XXXXXX").string();
+    if (::mkdtemp(pattern.data())) path = pattern;
+  }
+  ~TempFolder() {
+    std::error_code ec;
+    if (!path.empty()) std::filesystem::remove_all(path, ec);
+  }
+};
+
+Status write_plot(const std::string& output, const std::string& title,
+                  const std::vector<RdPoint>& points, double floor_psnr) {
+  TempFolder tmp;
+  if (tmp.path.empty())
+    return make_error(ErrorCode::kIo, "--plot: cannot create a temporary folder");
+  const std::string dir = tmp.path.string();
+  std::string srwave, sr, draco;
+  for (const RdPoint& p : points) {
+    if (!std::isfinite(p.psnr_input) || !(p.bpv > 0)) continue;
+    if (p.codec == "srwave") {
+      srwave += fmt::format("{} {}\n", p.bpv, p.psnr_input);
+      if (std::isfinite(p.psnr_sr)) sr += fmt::format("{} {}\n", p.bpv, p.psnr_sr);
+    } else {
+      draco += fmt::format("{} {} {}\n", p.bpv, p.psnr_input, p.param);
+    }
+  }
+  std::string plots;
+  auto add = [&](const std::string& data, const std::string& name,
+                 const std::string& style) -> Status {
+    if (data.empty()) return Ok{};
+    const std::string path = dir + "/" + name + ".dat";
+    SRWAVE_TRY(write_file_atomically(path, data));
+    plots += (plots.empty() ? "" : ", ") + gp_quote(path) + " " + style;
+    return Ok{};
+  };
+  SRWAVE_TRY(add(srwave, "srwave",
+                 "using 1:2 with linespoints lw 2 pt 7 title 'srwave, against the input'"));
+  SRWAVE_TRY(add(sr, "srwave_sr",
+                 "using 1:2 with linespoints dt 2 pt 6 title 'srwave, against its SR mesh'"));
+  SRWAVE_TRY(add(draco, "draco",
+                 "using 1:2 with linespoints lw 2 pt 5 title 'Draco (bits), against the input'"));
+  if (!draco.empty())
+    plots += ", " + gp_quote(dir + "/draco.dat") + " using 1:2:3 with labels offset 0,1 notitle";
+  if (plots.empty()) return make_error(ErrorCode::kInvalidArgument, "--plot: no point to plot");
+  if (std::isfinite(floor_psnr))
+    plots +=
+        fmt::format(", {} with lines dt 2 lw 2 lc rgb 'gray30' title 'remeshing floor ({:.2f} dB)'",
+                    floor_psnr, floor_psnr);
+  const std::string png = dir + "/plot.png";
+  const std::string script = fmt::format(
+      "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {{\n"
+      "  set terminal pngcairo size 900,600\n"
+      "}} else {{\n"
+      "  set terminal png size 900,600\n"
+      "}}\n"
+      "set output {}\n"
+      "set title {} noenhanced\n"
+      "set logscale x 2\n"
+      "set xlabel 'bits per input vertex'\n"
+      "set ylabel 'PSNR (dB), bbox-diagonal peak'\n"
+      "set grid\n"
+      "set key bottom right\n"
+      "plot {}\n",
+      gp_quote(png), gp_quote(title), plots);
+  SRWAVE_TRY(write_file_atomically(dir + "/plot.gp", script));
+  const int status = run_gnuplot(dir + "/plot.gp", dir + "/gnuplot.log");
+  if (status == 127)
+    return make_error(ErrorCode::kIo,
+                      "--plot: gnuplot not found (scripts/setup.sh installs gnuplot-nox)");
+  auto image = read_file_bytes(png);
+  if (status != 0 || !image || image->empty()) {
+    std::string why;
+    if (auto log = read_file_bytes(dir + "/gnuplot.log"); log && !log->empty()) {
+      why.assign(log->begin(), log->end());
+      why.erase(std::remove(why.begin(), why.end(), '\r'), why.end());
+      std::replace(why.begin(), why.end(), '\n', ' ');
+    }
+    return make_error(ErrorCode::kIo, fmt::format("--plot: gnuplot failed (status {}){}{}", status,
+                                                  why.empty() ? "" : ": ", why));
+  }
+  return write_file_atomically(output, std::string_view(image->data(), image->size()));
+}
+
+int run_rd(const RdArgs& a) {
+  auto bpv_list = parse_list("--bpv", a.bpv, 0, 1e6, false);
+  if (!bpv_list) return report_error(bpv_list.error());
+  auto bits_list = parse_list("--draco-bits", a.draco_bits, 1, 24, true);
+  if (!bits_list) return report_error(bits_list.error());
+  auto border = parse_border_rule(a.border);
+  if (!border) return report_error(border.error());
+
+  RemeshOptions remesh_options;
+  remesh_options.levels = a.levels;
+  remesh_options.base_vertices = a.base_vertices;
+  remesh_options.evaluate = false;
+  remesh_options.threads = a.threads;
+  auto policy = parse_remesh_policy(a.remesh);
+  if (!policy) return report_error(policy.error());
+  auto in = load_sr_input(a.input, remesh_options, *policy);
+  if (!in) return report_error(in.error());
+  const TriMesh& input = in->original;
+  const double vertices = double(input.vertex_count());
+  const TriMesh sr_mesh = finest_mesh(in->hierarchy, in->positions);
+
+  // One sample count for every measurement of the run: the metrics default for the larger of
+  // the input and the SR mesh, at most kLargeOutputSamples.
+  DistanceOptions metric;
+  metric.threads = a.threads;
+  metric.samples = a.samples;
+  if (metric.samples == 0)
+    metric.samples = std::min(
+        kLargeOutputSamples,
+        std::max(kMinDefaultSamples,
+                 kDefaultSamplesPerFace * std::max(input.face_count(), sr_mesh.face_count())));
+  auto measure = [&](const TriMesh& test, RdPoint& p) -> Status {
+    auto d = surface_distance(input, test, metric);
+    if (!d)
+      return make_error(d.error().code,
+                        fmt::format("{}: {} {}: {}", a.input, p.codec, p.param, d.error().message));
+    p.psnr_input = d->psnr_db;
+    p.hausdorff_rel = d->hausdorff_relative;
+    return Ok{};
+  };
+  auto floor_report = surface_distance(input, sr_mesh, metric);
+  if (!floor_report)
+    return report_error(make_error(floor_report.error().code,
+                                   a.input + ": SR mesh: " + floor_report.error().message));
+  const DistanceReport& floor = *floor_report;
+
+  EncodeOptions o;
+  o.border = *border;
+  o.segment.clusters = a.clusters;
+  o.segment.level = a.segment_level;
+  o.quantization_bits = a.quantization_bits;
+  o.base_position_bits = a.base_bits;
+  o.threads = a.threads;
+  o.reference_vertex_count = static_cast<uint32_t>(input.vertex_count());
+  DecodeOptions decode_options;
+  decode_options.threads = a.threads;
+
+  std::vector<RdPoint> points;
+  std::vector<std::string> skipped;
+  std::optional<Error> last_skip;
+  std::vector<std::optional<double>> rates(bpv_list->begin(), bpv_list->end());
+  if (a.full) rates.push_back(std::nullopt);
+  for (const std::optional<double>& rate : rates) {
+    RdPoint p;
+    p.codec = "srwave";
+    p.param = rate ? fmt::format("{}", *rate) : "full";
+    o.max_bytes = rate ? static_cast<uint64_t>(std::floor(*rate * vertices / 8)) : 0;
+    if (rate && o.max_bytes == 0) o.max_bytes = 1;
+    auto t = Clock::now();
+    auto encoded = encode_mesh(in->hierarchy, in->positions, o);
+    p.encode_s = since(t);
+    if (!encoded && encoded.error().code == ErrorCode::kInvalidArgument) {
+      // A budget below the fixed part of the file: that rate has no point.
+      const std::string note = fmt::format("--bpv {}: {}", p.param, encoded.error().message);
+      if (!a.json) std::fprintf(stderr, "srwave: note: skipped %s\n", note.c_str());
+      skipped.push_back(note);
+      last_skip = make_error(ErrorCode::kInvalidArgument, a.input + ": " + note);
+      continue;
+    }
+    if (!encoded)
+      return report_error(
+          make_error(encoded.error().code, a.input + ": " + encoded.error().message));
+    const std::span<const uint8_t> file(reinterpret_cast<const uint8_t*>(encoded->file.data()),
+                                        encoded->file.size());
+    t = Clock::now();
+    auto decoded = decode_mesh(file, decode_options, a.input + " (encoded)");
+    p.decode_s = since(t);
+    if (!decoded) return report_error(decoded.error());
+    if (decoded->positions.size() != encoded->sr_positions.size())
+      return report_error(
+          make_error(ErrorCode::kCorrupt,
+                     fmt::format("{}: the decoder returned {} vertices, the encoder {}", a.input,
+                                 decoded->positions.size(), encoded->sr_positions.size())));
+    p.bytes = encoded->file.size();
+    p.bpv = 8.0 * double(p.bytes) / vertices;
+    p.psnr_sr = vertex_psnr_db(encoded->sr_positions, decoded->positions);
+    double deviation = 0;
+    for (size_t v = 0; v < decoded->positions.size(); ++v)
+      deviation = std::max(deviation, norm(decoded->positions[v] - encoded->reconstruction[v]));
+    p.decode_deviation = deviation / floor.bbox_diagonal;
+    if (Status s = measure(decoded->mesh(), p); !s) return report_error(s.error());
+    points.push_back(std::move(p));
+  }
+  if (points.empty()) return report_error(*last_skip);
+
+  if (a.draco) {
+    for (double bits : *bits_list) {
+      RdPoint p;
+      p.codec = "draco";
+      p.param = fmt::format("{}", int(bits));
+      DracoOptions d;
+      d.position_bits = int(bits);
+      d.speed = 0;
+      d.preserve_order = false;
+      auto t = Clock::now();
+      auto bytes = draco_encode(input, d);
+      p.encode_s = since(t);
+      if (!bytes)
+        return report_error(make_error(
+            bytes.error().code,
+            fmt::format("{}: Draco {} bits: {}", a.input, p.param, bytes.error().message)));
+      t = Clock::now();
+      auto mesh = draco_decode(*bytes);
+      p.decode_s = since(t);
+      if (!mesh)
+        return report_error(make_error(
+            mesh.error().code,
+            fmt::format("{}: Draco {} bits: {}", a.input, p.param, mesh.error().message)));
+      p.bytes = bytes->size();
+      p.bpv = 8.0 * double(p.bytes) / vertices;
+      if (Status s = measure(*mesh, p); !s) return report_error(s.error());
+      points.push_back(std::move(p));
+    }
+  }
+
+  std::vector<const RdPoint*> curve;
+  for (const RdPoint& p : points)
+    if (p.codec == "srwave") curve.push_back(&p);
+  std::sort(curve.begin(), curve.end(),
+            [](const RdPoint* x, const RdPoint* y) { return x->bytes < y->bytes; });
+  std::vector<Match> matches;
+  for (const RdPoint& p : points) {
+    if (p.codec != "draco") continue;
+    Match m;
+    m.draco = &p;
+    if (p.param == "8") m.target_ratio = 1.0 / 3;
+    if (p.param == "10") m.target_ratio = 2.0 / 3;
+    find_crossing(curve, m);
+    m.floor_limited = !m.reached && p.psnr_input > floor.psnr_db;
+    matches.push_back(m);
+  }
+
+  if (Status s = write_file_atomically(a.output, rd_csv(points, floor)); !s)
+    return report_error(s.error());
+  if (!a.plot.empty()) {
+    const std::string title = fmt::format("{}: {} vertices, SR {} vertices",
+                                          std::filesystem::path(a.input).filename().string(),
+                                          input.vertex_count(), in->hierarchy.total_vertex_count());
+    if (Status s = write_plot(a.plot, title, points, floor.psnr_db); !s)
+      return report_error(s.error());
+  }
+
+  if (a.json) {
+    nlohmann::json rows = nlohmann::json::array(), compare = nlohmann::json::array();
+    for (const RdPoint& p : points) {
+      nlohmann::json r = {{"codec", p.codec},
+                          {"param", p.param},
+                          {"bytes", p.bytes},
+                          {"bpv", p.bpv},
+                          {"psnr_input_db", finite_or_null(p.psnr_input)},
+                          {"hausdorff_rel", p.hausdorff_rel},
+                          {"encode_s", p.encode_s},
+                          {"decode_s", p.decode_s}};
+      if (p.codec == "srwave") {
+        r["psnr_sr_db"] = finite_or_null(p.psnr_sr);
+        r["decode_deviation_rel"] = p.decode_deviation;
+      }
+      rows.push_back(std::move(r));
+    }
+    for (const Match& m : matches) compare.push_back(match_json(m));
+    nlohmann::json j = {
+        {"input",
+         {{"path", a.input},
+          {"vertices", input.vertex_count()},
+          {"faces", input.face_count()},
+          {"remeshed", in->remeshed}}},
+        {"sr",
+         {{"levels", in->hierarchy.levels()},
+          {"base_vertices", in->hierarchy.base_vertex_count()},
+          {"vertices", in->hierarchy.total_vertex_count()}}},
+        {"floor",
+         {{"psnr_db", finite_or_null(floor.psnr_db)}, {"hausdorff_rel", floor.hausdorff_relative}}},
+        {"samples", metric.samples},
+        {"rows", rows},
+        {"skipped", skipped},
+        {"comparison", compare},
+        {"csv", a.output},
+        {"plot", a.plot.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.plot)},
+        {"seconds",
+         {{"read", in->seconds_read},
+          {"detect", in->seconds_detect},
+          {"remesh", in->seconds_remesh}}}};
+    fmt::print("{}\n", j.dump(2));
+    return kExitOk;
+  }
+  fmt::print("{}: {} vertices; SR mesh {} vertices, {} levels{}\n", a.input, input.vertex_count(),
+             in->hierarchy.total_vertex_count(), in->hierarchy.levels(),
+             in->remeshed ? fmt::format(" (remeshed in {:.2f} s)", in->seconds_remesh) : "");
+  fmt::print(
+      "remeshing floor: SR mesh against the input PSNR {:.2f} dB, Hausdorff {:.4f} % of "
+      "the diagonal\n",
+      floor.psnr_db, 100 * floor.hausdorff_relative);
+  fmt::print("{:<7} {:>6} {:>9} {:>8} {:>13} {:>10} {:>11} {:>9} {:>9}\n", "codec", "param",
+             "bytes", "bpv", "PSNR/input dB", "PSNR/SR dB", "Hausdorff %", "encode s", "decode s");
+  for (const RdPoint& p : points)
+    fmt::print("{:<7} {:>6} {:>9} {:>8.3f} {:>13.2f} {:>10} {:>11.4f} {:>9.3f} {:>9.3f}\n", p.codec,
+               p.param, p.bytes, p.bpv, p.psnr_input, number(p.psnr_sr, 2), 100 * p.hausdorff_rel,
+               p.encode_s, p.decode_s);
+  for (const Match& m : matches)
+    if (!std::isnan(m.target_ratio)) fmt::print("{}\n", match_text(m, floor.psnr_db));
+  fmt::print("wrote {}{}\n", a.output, a.plot.empty() ? "" : " and " + a.plot);
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_rd_command(CLI::App& app, CommandList& commands) {
+  auto a = std::make_shared<RdArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "rd", "Rate-distortion curve: encode, decode and measure at each rate (and Draco's)");
+  sub->add_option("IN", a->input, "input mesh: SR (used as it is) or irregular manifold")
+      ->required();
+  sub->add_option("-o,--output", a->output, "output CSV")->required();
+  sub->add_option("--bpv", a->bpv, "srwave rates, bits per input vertex, comma-separated")
+      ->capture_default_str();
+  sub->add_flag("--full", a->full, "also the whole stream (no budget)");
+  sub->add_flag("--draco", a->draco, "also Draco (Edgebreaker, speed 0) on the input");
+  sub->add_option("--draco-bits", a->draco_bits,
+                  "Draco quantisation bits (1 to 24), comma-separated")
+      ->capture_default_str();
+  sub->add_option("--plot", a->plot, "PNG plot of the curves (gnuplot)");
+  sub->add_option("--samples", a->samples,
+                  "area samples per direction of each distance [default: 10 per face of the "
+                  "larger mesh, 200000 to 2000000]")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--border", a->border, "patch border rule: nopb, pb or pbsym")
+      ->capture_default_str();
+  sub->add_option("--clusters", a->clusters, "roughness clusters (K-means k)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxClusters));
+  sub->add_option("--segment-level", a->segment_level,
+                  "coarse level segmented into patches [default: J - 3, at least 0]")
+      ->check(CLI::Range(0, kMaxLevels - 1));
+  sub->add_option("--quantization-bits", a->quantization_bits,
+                  "quantisation floor: finest step = bbox diagonal / 2^bits")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 24));
+  sub->add_option("--base-bits", a->base_bits,
+                  "Draco quantisation bits of the srwave base mesh [default: the encoder's]")
+      ->check(CLI::Range(4, 24));
+  sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
+      ->check(CLI::Range(1, kMaxLevels));
+  sub->add_option("--base-vertices", a->base_vertices,
+                  "remeshing: base complex vertices [default: as `srwave encode`]")
+      ->check(CLI::Range(4u, 1u << 24));
+  sub->add_option("--remesh", a->remesh,
+                  "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
+                  "never (SR input only)")
+      ->capture_default_str();
+  sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--json", a->json, "print the report as JSON");
+  commands.push_back({sub, [a] { return run_rd(*a); }});
+}
+
+}  // namespace srwave::cli
