@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The main job on a CGAL sample mesh: installs and builds what it needs, remeshes the mesh into a
-# semi-regular (SR) one, segments it by roughness, runs the patch-based Butterfly wavelet
-# transform (PB-SYM border rule), synthesises it back and measures the result.
+# The main job on a sample mesh: installs and builds what it needs, remeshes the mesh into a
+# semi-regular (SR) one, encodes it into progressive .srw files at a few rates, decodes them (and
+# a prefix of one, and one patch alone), measures each against the input and prints the
+# rate-distortion table next to Draco's.
 # Usage: scripts/demo.sh [MESH] (default: the CGAL sample fandisk.off). Outputs: build/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,23 +13,40 @@ mesh=${1:-$build_dir/data-cache/data/meshes/fandisk.off}
 out="$build_dir/demo"
 mkdir -p "$out"
 name=$(basename "${mesh%.*}")
+vertices=$("$srwave" info "$mesh" --json | sed -n 's/^  "vertices": \([0-9]*\),*$/\1/p')
 
 echo "== input"
-"$srwave" info "$mesh"
+"$srwave" info "$mesh" | sed -n '1,3p'
 echo
-echo "== remesh into a semi-regular mesh"
-"$srwave" remesh "$mesh" -o "$out/$name-sr.ply"
-"$srwave" info "$out/$name-sr.ply" | sed -n '2p;6p'
+echo "== remesh into a semi-regular mesh and encode everything (the quantisation floor)"
+"$srwave" encode "$mesh" -o "$out/$name-full.srw" --sr-output "$out/$name-sr.ply"
 echo
-echo "== segment by wavelet roughness (coloured by cluster: $out/$name-segments.ply)"
-"$srwave" segment "$out/$name-sr.ply" -o "$out/$name-segments.ply" --color cluster | head -5
+echo "== encode the SR mesh at a few rates (bits per input vertex), decode, measure against the input"
+printf '%8s %9s %12s %14s\n' "bpv" "bytes" "PSNR dB" "Hausdorff %"
+for bpv in 1 2 4 8; do
+  bytes=$(awk -v b="$bpv" -v v="$vertices" 'BEGIN { printf "%d", b * v / 8 }')
+  if ! "$srwave" encode "$out/$name-sr.ply" -o "$out/$name-$bpv.srw" --bytes "$bytes" \
+      >/dev/null 2>"$out/err.txt"; then
+    printf '%8s %9s   %s\n' "$bpv" "$bytes" "$(cat "$out/err.txt")"
+    continue
+  fi
+  "$srwave" decode "$out/$name-$bpv.srw" -o "$out/$name-$bpv.ply" >/dev/null
+  d=$("$srwave" distance "$mesh" "$out/$name-$bpv.ply")
+  psnr=$(echo "$d" | sed -n 's/^PSNR *\([0-9.]*\).*/\1/p')
+  haus=$(echo "$d" | sed -n 's/^Hausdorff.*(\([0-9.e-]*\) %.*/\1/p')
+  printf '%8s %9s %12s %14s\n' "$bpv" "$(stat -c %s "$out/$name-$bpv.srw")" "$psnr" "$haus"
+done
 echo
-echo "== patch-based wavelet analysis, PB-SYM border rule"
-"$srwave" analyze "$out/$name-sr.ply" -o "$out/$name.srwc" --border pbsym
+echo "== progressive: the first third of the 8 bpv file, and patch 0 alone"
+if [[ -f "$out/$name-8.srw" ]]; then
+  size=$(stat -c %s "$out/$name-8.srw")
+  "$srwave" decode "$out/$name-8.srw" -o "$out/$name-prefix.ply" --bytes $((size / 3))
+  "$srwave" distance "$mesh" "$out/$name-prefix.ply" | tail -1
+  "$srwave" decode "$out/$name-8.srw" -o "$out/$name-patch0.ply" --patches '0:all,*:0'
+  "$srwave" info "$out/$name-8.srw" | sed -n '4p'
+fi
 echo
-echo "== synthesis, then distance to the SR mesh (exact) and to the input (remeshing error)"
-"$srwave" synthesize "$out/$name.srwc" -o "$out/$name-reconstructed.ply"
-"$srwave" distance "$out/$name-sr.ply" "$out/$name-reconstructed.ply" | tail -3
-"$srwave" distance "$mesh" "$out/$name-reconstructed.ply" | tail -3
+echo "== rate-distortion against Draco (same input, one run; table: $out/$name-rd.csv)"
+"$srwave" rd "$mesh" --draco -o "$out/$name-rd.csv"
 echo
 echo "outputs in $out"

@@ -9,12 +9,13 @@
 #include "sr_input.h"
 #include "srwave/file_util.h"
 #include "srwave/mesh_codec.h"
+#include "srwave/mesh_io.h"
 
 namespace srwave::cli {
 namespace {
 
 struct EncodeArgs {
-  std::string input, output, border = "pbsym", remesh = "auto";
+  std::string input, output, border = "pbsym", remesh = "auto", sr_output;
   double bpv = 0, psnr = 0;
   uint64_t bytes = 0;
   int clusters = 2, segment_level = -1, threads = 0, layers = 0;
@@ -72,6 +73,9 @@ int run_encode(const EncodeArgs& a) {
   if (!encoded)
     return report_error(make_error(encoded.error().code, a.input + ": " + encoded.error().message));
   if (Status s = write_file_atomically(a.output, encoded->file); !s) return report_error(s.error());
+  if (!a.sr_output.empty())
+    if (Status s = write_mesh(a.sr_output, finest_mesh(in->hierarchy, in->positions)); !s)
+      return report_error(s.error());
   const EncodedMesh& e = *encoded;
   const double psnr = vertex_psnr(e.reconstruction, e.sr_positions);
   const double bpv = 8.0 * double(e.file.size()) / double(in->original.vertex_count());
@@ -156,6 +160,9 @@ void add_encode_command(CLI::App& app, CommandList& commands) {
                   "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
                   "never (SR input only)")
       ->capture_default_str();
+  sub->add_option("--sr-output", a->sr_output,
+                  "also write the SR mesh that was coded (the remeshed input), vertices coarse to "
+                  "fine, to reuse it");
   sub->add_flag("--no-rd-table", a->no_table, "omit the table of estimated distortions");
   sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
       ->capture_default_str()
