@@ -128,7 +128,7 @@ TEST(Remesh, ElephantSample) {
   auto m = read_mesh(testing::sample_mesh("elephant.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
   const RemeshResult r =
-      remesh_and_check(*m, {.min_psnr = 74, .min_normal_share = 0.97, .max_flipped = 30});
+      remesh_and_check(*m, {.min_psnr = 74, .min_normal_share = 0.97, .max_flipped = 6});
   EXPECT_GE(r.report.sr_vertices, 4 * r.report.input_vertices) << "default: >= 4x as dense";
   EXPECT_GE(r.report.levels, 3);
 }
@@ -136,7 +136,8 @@ TEST(Remesh, ElephantSample) {
 TEST(Remesh, FandiskSample) {
   auto m = read_mesh(testing::sample_mesh("fandisk.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
-  remesh_and_check(*m, {.min_psnr = 77, .min_normal_share = 0.97, .max_flipped = 20});
+  // Creases: the untangling pass leaves no face pointing against the input.
+  remesh_and_check(*m, {.min_psnr = 77, .min_normal_share = 0.97, .max_flipped = 0});
 }
 
 TEST(RemeshCli, WritesAnSrMeshAndReportsJson) {

@@ -15,7 +15,9 @@
 // input point, then to the parent edge's midpoint, so no level folds against the one below.
 // Faces pointing against the input (normal opposite to the input face closest to the centroid,
 // the report's check) are then repaired by tangential relaxation of their vertices, projected
-// back to the closest input point.
+// back to the closest input point, and what is left by untangling: each vertex of such a face
+// moves to the point of its star's kernel farthest from the star's edges, in the input's tangent
+// plane, pierced back onto the input along the input normal (per level, the base first).
 #pragma once
 
 #include <cstdint>
