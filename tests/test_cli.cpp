@@ -14,6 +14,7 @@
 namespace srwave {
 namespace {
 
+using testing::expect_bad_data;
 using testing::run_cli;
 using testing::sample_mesh;
 
@@ -24,15 +25,6 @@ void write_text(const std::string& path, const std::string& text) {
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), {}};
-}
-
-// A failure is one line on stderr that names the file, exit status 1.
-void expect_bad_data(const testing::CliResult& r, const std::string& file,
-                     const std::string& words) {
-  EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find(words), std::string::npos) << r.err;
 }
 
 TEST(Cli, BadUsageExitsWithTwo) {

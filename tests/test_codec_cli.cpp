@@ -14,6 +14,7 @@
 namespace srwave {
 namespace {
 
+using testing::expect_bad_data;
 using testing::run_cli;
 using testing::sample_mesh;
 
@@ -24,15 +25,6 @@ std::string slurp(const std::string& path) {
 
 void write_bytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
-}
-
-// One line on stderr naming the file, exit status 1.
-void expect_bad_data(const testing::CliResult& r, const std::string& file,
-                     const std::string& words) {
-  EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find(words), std::string::npos) << r.err;
 }
 
 // A noisy SR sphere (4 levels over an icosahedron), written in a shuffled vertex order.

@@ -22,4 +22,8 @@ struct CliResult {
 // Runs the srwave binary with arguments (no shell quoting needed: each is passed as is).
 CliResult run_cli(const std::vector<std::string>& args);
 
+// Expects a failure on bad data: exit status 1 and one line on stderr naming `file` and
+// containing `words`.
+void expect_bad_data(const CliResult& r, const std::string& file, const std::string& words);
+
 }  // namespace srwave::testing

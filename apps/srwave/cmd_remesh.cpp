@@ -1,6 +1,5 @@
 // srwave remesh IN -o OUT.ply: irregular mesh -> normal-mesh-like SR mesh, vertices coarse to fine.
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -8,6 +7,7 @@
 
 #include "codec_cli.h"
 #include "commands.h"
+#include "progress.h"
 #include "srwave/mesh_io.h"
 #include "srwave/remesh.h"
 #include "srwave/topology.h"
@@ -129,18 +129,9 @@ int run_remesh(const RemeshArgs& args) {
   options.threads = args.threads;
   options.flip_base_edges = !args.no_flips;
   options.evaluate = !args.no_evaluate;
-  const bool tty = isatty(STDERR_FILENO);
-  if (tty) {
-    options.progress = [](const char* stage, double f) {
-      constexpr int kWidth = 30;
-      const int filled = static_cast<int>(f * kWidth + 0.5);
-      std::fprintf(stderr, "\r[%-*s] %3d%% %-14s", kWidth, std::string(filled, '#').c_str(),
-                   static_cast<int>(100 * f + 0.5), stage);
-      std::fflush(stderr);
-    };
-  }
+  options.progress = terminal_progress();
   auto result = remesh(*mesh, options, args.input);
-  if (tty) std::fprintf(stderr, "\r%*s\r", 60, "");
+  clear_progress();
   if (!result) return report_error(result.error());
   const TriMesh sr = finest_mesh(result->hierarchy, result->positions);
   if (Status s = write_mesh(args.output, sr); !s) return report_error(s.error());

@@ -1,8 +1,9 @@
 // Loading an SR mesh, remeshing it first when it is irregular (sr_input.h).
 #include "sr_input.h"
 
+#include "progress.h"
+
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -76,15 +77,7 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
                                   "vertex(es), {} misoriented edge(s))",
                                   path, topology.non_manifold_edges, topology.non_manifold_vertices,
                                   topology.misoriented_edges));
-  const bool tty = isatty(STDERR_FILENO);
-  if (tty && !options.progress)
-    options.progress = [](const char* stage, double f) {
-      constexpr int kWidth = 30;
-      const int filled = static_cast<int>(f * kWidth + 0.5);
-      std::fprintf(stderr, "\r[%-*s] %3d%% remesh: %-14s", kWidth, std::string(filled, '#').c_str(),
-                   static_cast<int>(100 * f + 0.5), stage);
-      std::fflush(stderr);
-    };
+  if (!options.progress) options.progress = terminal_progress("remesh: ");
   t = Clock::now();
   if (options.base_vertices == 0) {
     auto base = codec_base_vertices(in.original, options, path);
@@ -92,7 +85,7 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
     options.base_vertices = *base;
   }
   auto remeshed = remesh(in.original, options, path);
-  if (tty) std::fprintf(stderr, "\r%*s\r", 70, "");
+  clear_progress();
   if (!remeshed) return remeshed.error();
   in.seconds_remesh = since(t);
   in.hierarchy = std::move(remeshed->hierarchy);
