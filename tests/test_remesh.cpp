@@ -128,7 +128,7 @@ TEST(Remesh, ElephantSample) {
   auto m = read_mesh(testing::sample_mesh("elephant.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
   const RemeshResult r =
-      remesh_and_check(*m, {.min_psnr = 74, .min_normal_share = 0.97, .max_flipped = 6});
+      remesh_and_check(*m, {.min_psnr = 75, .min_normal_share = 0.97, .max_flipped = 2});
   EXPECT_GE(r.report.sr_vertices, 4 * r.report.input_vertices) << "default: >= 4x as dense";
   EXPECT_GE(r.report.levels, 3);
 }

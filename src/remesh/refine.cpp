@@ -42,7 +42,7 @@ struct LevelState {
 // parent edge's midpoint a child is similar to its parent, so the repair below always converges.
 constexpr int kRelaxRounds = 6;  // tries 1 .. kRelaxRounds - 1 relax; then the midpoint
 constexpr int kOrientationRounds = kRelaxRounds + 4;
-constexpr int kUntangleRounds = 8;
+constexpr int kUntangleRounds = 16;
 
 bool is_bad(const Tri& t, const Tri& pt, const std::vector<Vec3d>& x, double min_angle_rad) {
   const Vec3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
@@ -147,7 +147,8 @@ class Untangler {
   // `all` is set.
   std::vector<uint32_t> run(const std::vector<Tri>& faces, const VertexFaces& around,
                             std::vector<Vec3d>& x, std::vector<uint8_t>& flip,
-                            uint32_t first_movable, int rounds, double min_angle_rad) const {
+                            uint32_t first_movable, int rounds, double min_angle_rad,
+                            bool own_normal = false) const {
     std::vector<uint32_t> moved;
     for (int round = 0; round < rounds; ++round) {
       std::vector<uint32_t> vs;
@@ -160,7 +161,7 @@ class Untangler {
       vs.erase(std::unique(vs.begin(), vs.end()), vs.end());
       bool any = false;
       for (uint32_t v : vs)
-        if (try_move(v, faces, around, x, flip, min_angle_rad)) {
+        if (try_move(v, faces, around, x, flip, min_angle_rad, own_normal)) {
           moved.push_back(v);
           any = true;
         }
@@ -179,7 +180,8 @@ class Untangler {
   // (connected set of relaxed vertices) when its flipped count drops and no sliver appears.
   std::vector<uint32_t> relax_clusters(const std::vector<Tri>& faces, const VertexFaces& around,
                                        std::vector<Vec3d>& x, std::vector<uint8_t>& flip, int rings,
-                                       int iterations, double min_angle_rad) const {
+                                       int iterations, double min_angle_rad,
+                                       bool own_normal = false) const {
     const size_t nv = around.offset.size() - 1;
     std::vector<uint8_t> in(nv, 0);
     for (uint32_t f = 0; f < faces.size(); ++f)
@@ -227,9 +229,23 @@ class Untangler {
           weight += 1;
         }
         const Vec3d mean = (1.0 / weight) * sum;
-        const Vec3d n = normal_[index_.closest(x[v]).face];
         Vec3d p;
-        next[k] = pierce(mean, n, 2 * norm(mean - x[v]) + 1e-3 * norm(mean), &p) ? p : mean;
+        if (own_normal) {
+          // A cluster lying reversed on one sheet of a thin part belongs on the other one: pierce
+          // along the star's own normal onto a sheet facing that way, within the star's size.
+          Vec3d n{};
+          double reach = 0;
+          for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o) {
+            const Tri& t = faces[around.face[o]];
+            n += cross(x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
+            for (uint32_t u : t) reach = std::max(reach, norm(x[u] - mean));
+          }
+          n = normalized(n);
+          next[k] = squared_norm(n) > 0 && pierce(mean, n, 2 * reach, &p) ? p : x[v];
+        } else {
+          const Vec3d n = normal_[index_.closest(x[v]).face];
+          next[k] = pierce(mean, n, 2 * norm(mean - x[v]) + 1e-3 * norm(mean), &p) ? p : mean;
+        }
       }
       for (size_t k = 0; k < vs.size(); ++k) x[vs[k]] = next[k];
     }
@@ -291,7 +307,8 @@ class Untangler {
   }
 
   bool try_move(uint32_t v, const std::vector<Tri>& faces, const VertexFaces& around,
-                std::vector<Vec3d>& x, std::vector<uint8_t>& flip, double min_angle_rad) const {
+                std::vector<Vec3d>& x, std::vector<uint8_t>& flip, double min_angle_rad,
+                bool own_normal) const {
     const uint32_t begin = around.offset[v], end = around.offset[v + 1];
     if (end - begin < 3 || end - begin > 24) return false;
     // The star's links a -> b (v, a, b counter-clockwise); interior iff every neighbour is once
@@ -309,8 +326,17 @@ class Untangler {
     if (sa != sb) return false;
 
     const Vec3d o3 = x[v];
-    const SurfaceIndex::Hit here = index_.closest(o3);
-    const Vec3d n = normal_[here.face];
+    // The plane: the input's at the closest point, or (own_normal, for a star lying reversed on
+    // one sheet of a thin part) the star's own, whose piercing finds the sheet facing its way.
+    Vec3d n = normal_[index_.closest(o3).face];
+    if (own_normal) {
+      n = Vec3d{};
+      for (uint32_t o = begin; o < end; ++o) {
+        const Tri& t = faces[around.face[o]];
+        n += cross(x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
+      }
+      n = normalized(n);
+    }
     if (!(squared_norm(n) > 0)) return false;
     const Vec3d e1 =
         normalized(std::abs(n.x) < 0.6 ? cross(n, Vec3d{1, 0, 0}) : cross(n, Vec3d{0, 1, 0}));
@@ -336,11 +362,16 @@ class Untangler {
     double px, py, t;
     if (!kernel_centre(lines, &px, &py, &t)) return false;
     if (!(t > t_now)) return false;
-    Vec3d target = o3 + px * e1 + py * e2;
-    Vec3d on_surface;
-    if (pierce(target, n, radius, &on_surface)) target = on_surface;
+    // Candidates: the kernel centre pierced back onto the input, else itself (off the surface,
+    // where the base misses a feature the piercing cannot reach), else its closest input point.
+    const Vec3d centre = o3 + px * e1 + py * e2;
+    Vec3d candidates[3];
+    int count = 0;
+    if (Vec3d on_surface; pierce(centre, n, radius, &on_surface)) candidates[count++] = on_surface;
+    candidates[count++] = centre;
+    candidates[count++] = index_.closest(centre).point;
 
-    // Keep the move only if the star gets better.
+    // Keep the best candidate only if the star does not get worse.
     auto star = [&](int* flipped, double* worst) {
       *flipped = 0;
       *worst = std::numbers::pi;
@@ -350,19 +381,28 @@ class Untangler {
         *worst = std::min(*worst, min_angle(x[f[0]], x[f[1]], x[f[2]]));
       }
     };
-    int flipped_before = 0, flipped_after = 0;
+    int flipped_before = 0;
     for (uint32_t o = begin; o < end; ++o) flipped_before += flip[around.face[o]];
-    double worst_before = std::numbers::pi, worst_after;
+    double worst_before = std::numbers::pi;
     for (uint32_t o = begin; o < end; ++o) {
       const Tri& f = faces[around.face[o]];
       worst_before = std::min(worst_before, min_angle(x[f[0]], x[f[1]], x[f[2]]));
     }
-    x[v] = target;
-    star(&flipped_after, &worst_after);
-    if (flipped_after > flipped_before || worst_after < std::min(worst_before, min_angle_rad)) {
+    int best = -1, best_flipped = flipped_before + 1;
+    for (int c = 0; c < count; ++c) {
+      x[v] = candidates[c];
+      int flipped;
+      double worst;
+      star(&flipped, &worst);
+      if (flipped < best_flipped && worst >= std::min(worst_before, min_angle_rad))
+        best = c, best_flipped = flipped;
+      if (best_flipped == 0) break;
+    }
+    if (best < 0) {
       x[v] = o3;
       return false;
     }
+    x[v] = candidates[best];
     for (uint32_t o = begin; o < end; ++o) {
       const Tri& f = faces[around.face[o]];
       flip[around.face[o]] = flipped_against_input(x[f[0]], x[f[1]], x[f[2]], input_, index_);
@@ -681,12 +721,12 @@ Refined refine(const RefineInput& in) {
         }
       std::vector<uint32_t> untangled =
           untangler->run(faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad);
-      for (int rings = 1; rings <= 3; ++rings) {
+      for (int attempt = 0; attempt < 6; ++attempt) {
         if (std::find(flip.begin(), flip.end(), 1) == flip.end()) break;
-        const std::vector<uint32_t> relaxed =
-            untangler->relax_clusters(faces, around, x, flip, rings, 30, min_angle_rad);
-        const std::vector<uint32_t> more =
-            untangler->run(faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad);
+        const std::vector<uint32_t> relaxed = untangler->relax_clusters(
+            faces, around, x, flip, 1 + attempt % 3, 30, min_angle_rad, attempt >= 3);
+        const std::vector<uint32_t> more = untangler->run(
+            faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad, attempt >= 3);
         untangled.insert(untangled.end(), relaxed.begin(), relaxed.end());
         untangled.insert(untangled.end(), more.begin(), more.end());
       }
