@@ -140,6 +140,14 @@ TEST(Remesh, FandiskSample) {
   remesh_and_check(*m, {.min_psnr = 77, .min_normal_share = 0.97, .max_flipped = 0});
 }
 
+TEST(Remesh, LionHeadSampleHasNoFlippedFaces) {
+  // Thin parts and creases (mane, ears): 19 faces pointed against the input before the
+  // untangling pass (docs/remesh.md).
+  auto m = read_mesh(testing::sample_mesh("lion-head.off"));
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  remesh_and_check(*m, {.min_psnr = 80, .min_normal_share = 0.97, .max_flipped = 0});
+}
+
 TEST(RemeshCli, WritesAnSrMeshAndReportsJson) {
   const std::string dir = testing::temp_dir();
   const std::string in = dir + "/torus.ply", out = dir + "/torus_sr.ply";
