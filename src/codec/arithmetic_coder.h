@@ -16,6 +16,7 @@
 // no encoder produces, sets corrupt(). Each call does a bounded amount of work.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -30,24 +31,36 @@ inline constexpr uint32_t kProbabilityOne = 1u << kProbabilityBits;
 inline constexpr uint32_t kHalf = kProbabilityOne / 2;
 inline constexpr int kMaxAdaptShift = format::kArithmeticMaxAdaptShift;
 
-// An adaptive binary model: probability of a 0 in (0, 2^16), and a symbol counter that picks the
-// adaptation shift: 1, 2, 2, 3, 3, 3, 3, 4, ... (about 1 / (n + 1), like a count-based estimate)
-// until kMaxAdaptShift.
+// The adaptation shift after n symbols: 1, 2, 2, 3, 3, 3, 3, 4, ... (about 1 / (n + 1), like a
+// count-based estimate) until kMaxAdaptShift.
+constexpr int adapt_shift(uint32_t n) {
+  const int s = 1 + (31 - __builtin_clz(n + 1));
+  return s < kMaxAdaptShift ? s : kMaxAdaptShift;
+}
+// From this count on the shift is kMaxAdaptShift: counting stops there, and a table replaces
+// the bit scan on every symbol.
+inline constexpr uint16_t kAdaptSaturated = (1u << (kMaxAdaptShift - 1)) - 1;
+static_assert(adapt_shift(kAdaptSaturated) == kMaxAdaptShift &&
+              adapt_shift(kAdaptSaturated - 1) < kMaxAdaptShift);
+inline constexpr auto kAdaptShift = [] {
+  std::array<uint8_t, kAdaptSaturated + 1> t{};
+  for (uint32_t n = 0; n <= kAdaptSaturated; ++n) t[n] = static_cast<uint8_t>(adapt_shift(n));
+  return t;
+}();
+
+// An adaptive binary model: probability of a 0 in (0, 2^16), adapted by adapt_shift(symbols
+// seen).
 struct BitModel {
   uint16_t p0 = kHalf;
-  uint16_t seen = 0;
+  uint16_t seen = 0;  // symbols coded, up to kAdaptSaturated
 
   void update(bool bit) {
-    const int shift = shift_for(seen);
-    if (seen < 255) ++seen;
+    const int shift = kAdaptShift[seen];
+    if (seen < kAdaptSaturated) ++seen;
     if (bit)
       p0 = static_cast<uint16_t>(p0 - (p0 >> shift));
     else
       p0 = static_cast<uint16_t>(p0 + ((kProbabilityOne - p0) >> shift));
-  }
-  static int shift_for(uint32_t n) {
-    const int s = 1 + (31 - __builtin_clz(n + 1));
-    return s < kMaxAdaptShift ? s : kMaxAdaptShift;
   }
 };
 
@@ -109,6 +122,13 @@ class ArithmeticDecoder {
     for (int i = 0; i < bits; ++i) v = (v << 1) | decode_raw();
     return v;
   }
+  // decode() for a caller that stops at the first stopped(): the same bits and model updates,
+  // without the check for a decoder that has already stopped.
+  bool decode_running(BitModel& model) {
+    const bool bit = decode_running_with(model.p0);
+    if (!stopped_) model.update(bit);
+    return bit;
+  }
 
   // A decision was not determined by the available bytes (or the stream is corrupt): the
   // decoder returns 0 from now on and the caller must discard the last bit.
@@ -121,6 +141,34 @@ class ArithmeticDecoder {
  private:
   bool decode_with(uint32_t p0) {
     if (stopped_) return false;
+    return decode_running_with(p0);
+  }
+  bool decode_running_with(uint32_t p0) {
+    // While the next two bytes exist, every byte read so far was real: no slack, and the at
+    // most two renormalisation steps (both sub-ranges are at least 256, as 1 <= p0 < 2^16)
+    // read without bounds checks. The same arithmetic as the general path.
+    if (pos_ + 2 > data_.size()) [[unlikely]]
+      return decode_near_end(p0);
+    const uint32_t bound = (range_ >> kProbabilityBits) * p0;
+    const bool bit = code_ >= bound;
+    if (bit) {
+      code_ -= bound;
+      range_ -= bound;
+    } else {
+      range_ = bound;
+    }
+    while (range_ < (1u << 24)) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | data_[pos_++];
+    }
+    if (code_ >= range_) [[unlikely]] {
+      corrupt_ = stopped_ = true;
+      return false;
+    }
+    return bit;
+  }
+  // The general path: some byte read so far or next may lie past the end.
+  bool decode_near_end(uint32_t p0) {
     const uint32_t bound = (range_ >> kProbabilityBits) * p0;
     const bool bit = code_ >= bound;
     // With unknown bytes the code is anywhere in [code_, code_ + slack_]: both ends must agree.

@@ -85,15 +85,99 @@ struct EncoderIo {
   }
 };
 
+// The passes return at the first stopped(), so the decoder is always running when called.
 struct DecoderIo {
   ArithmeticDecoder coder;
-  bool code(BitModel& m, uint32_t, int) { return coder.decode(m); }
-  bool code_any(BitModel& m, uint32_t, int) { return coder.decode(m); }
-  bool code_sign(BitModel& m, uint32_t) { return coder.decode(m); }
+  bool code(BitModel& m, uint32_t, int) { return coder.decode_running(m); }
+  bool code_any(BitModel& m, uint32_t, int) { return coder.decode_running(m); }
+  bool code_sign(BitModel& m, uint32_t) { return coder.decode_running(m); }
   bool stopped() const { return coder.stopped(); }
   void significant(uint32_t, int) {}
   void refined(uint32_t, int, int32_t) {}
 };
+
+// The header and the passes of a decoder; `state` is left as the passes leave it (untouched
+// after a cut header, when `planes_decoded` is false).
+struct PassesDecoded {
+  StreamStatus status;
+  bool planes_decoded = false;
+  int stop_plane = -1;  // -1: complete
+  bool stop_in_refinement = false;
+  uint32_t stop = 0;  // component index of the cut
+};
+
+Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const uint8_t> bytes,
+                                    const QuantizerOptions& quantizer, PlaneState& state) {
+  SRWAVE_TRY(check_quantizer(quantizer));
+  auto layout = make_layout(tree);
+  if (!layout) return layout.error();
+
+  PassesDecoded out;
+  StreamStatus& st = out.status;
+  DecoderIo io{ArithmeticDecoder(bytes)};
+  std::vector<uint8_t> level_planes(layout->max_level + 1, 0);
+  int planes = 0;
+  for (int j = 1; j <= layout->max_level && !io.stopped(); ++j) {
+    if (!layout->present[j]) continue;
+    const uint32_t v = io.coder.decode_raw_bits(format::kBitplaneHeaderBits);
+    if (io.stopped()) break;
+    if (v > format::kBitplaneMaxPlanes)
+      return make_error(ErrorCode::kCorrupt, "coefficient stream: level " + std::to_string(j) +
+                                                 " declares " + std::to_string(v) + " bit planes");
+    level_planes[j] = static_cast<uint8_t>(v);
+    planes = std::max<int>(planes, v);
+  }
+  st.bytes_read = std::min<uint64_t>(io.coder.bytes_read(), bytes.size());
+  st.corrupt = io.coder.corrupt();
+  if (io.stopped()) return out;  // header cut: nothing known, all zero
+  st.planes = planes;
+  out.planes_decoded = true;
+
+  state.reset(tree.size());
+  auto contexts = std::make_unique<Contexts>();
+  const PassContext x{tree, *layout, level_planes, state, *contexts};
+  for (int p = planes - 1; p >= 0; --p) {
+    if (!significance_pass(io, x, p, out.stop)) {
+      out.stop_plane = p;
+      break;
+    }
+    if (!refinement_pass(io, x, p, out.stop)) {
+      out.stop_plane = p;
+      out.stop_in_refinement = true;
+      break;
+    }
+  }
+  st.complete = out.stop_plane < 0;
+  st.complete_planes = st.complete ? planes : planes - 1 - out.stop_plane;
+  st.corrupt = io.coder.corrupt();
+  st.bytes_read = std::min<uint64_t>(io.coder.bytes_read(), bytes.size());
+  return out;
+}
+
+// store(idx, value) with the reconstruction of every significant component idx (3 per entry),
+// in index order.
+template <class Store>
+void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
+                             const QuantizerOptions& quantizer, Store&& store) {
+  if (!d.planes_decoded) return;
+  // Lowest known plane of each significant component: 0 when complete; else the cut plane for
+  // components the cut pass already reached, one above for the others.
+  for (uint32_t i = 0; i < state.entry_plane.size(); ++i) {
+    if (state.entry_plane[i] == kInsignificant) continue;
+    for (uint32_t idx = 3 * i; idx < 3 * i + 3; ++idx) {
+      const uint8_t sp = state.significant_plane[idx];
+      if (sp == kInsignificant) continue;
+      int known = 0;
+      if (!d.status.complete) {
+        const bool reached = sp == d.stop_plane || (d.stop_in_refinement && idx < d.stop);
+        known = reached ? d.stop_plane : d.stop_plane + 1;
+      }
+      const double r =
+          reconstruct(state.magnitude[idx], known, quantizer.rounding) * quantizer.step;
+      store(idx, state.negative[idx] ? -r : r);
+    }
+  }
+}
 
 }  // namespace
 }  // namespace srwave::codec
@@ -177,73 +261,40 @@ Result<EncodedCoefficients> encode_coefficients(const CoefficientTree& tree,
 Result<DecodedCoefficients> decode_coefficients(const CoefficientTree& tree,
                                                 std::span<const uint8_t> bytes,
                                                 const QuantizerOptions& quantizer) {
-  SRWAVE_TRY(check_quantizer(quantizer));
-  auto layout = make_layout(tree);
-  if (!layout) return layout.error();
-
+  PlaneState state;
+  auto d = decode_passes(tree, bytes, quantizer, state);
+  if (!d) return d.error();
   DecodedCoefficients out;
   out.coefficients.assign(tree.size(), Vec3d{});
-  DecoderIo io{ArithmeticDecoder(bytes)};
-  std::vector<uint8_t> level_planes(layout->max_level + 1, 0);
-  int planes = 0;
-  for (int j = 1; j <= layout->max_level && !io.stopped(); ++j) {
-    if (!layout->present[j]) continue;
-    const uint32_t v = io.coder.decode_raw_bits(format::kBitplaneHeaderBits);
-    if (io.stopped()) break;
-    if (v > format::kBitplaneMaxPlanes)
-      return make_error(ErrorCode::kCorrupt, "coefficient stream: level " + std::to_string(j) +
-                                                 " declares " + std::to_string(v) + " bit planes");
-    level_planes[j] = static_cast<uint8_t>(v);
-    planes = std::max<int>(planes, v);
-  }
-  out.bytes_read = std::min<uint64_t>(io.coder.bytes_read(), bytes.size());
-  out.corrupt = io.coder.corrupt();
-  if (io.stopped()) {  // header cut: nothing known, all zero
-    out.quantized.assign(3 * tree.size(), 0);
-    return out;
-  }
-  out.planes = planes;
-
-  PlaneState state(tree.size());
-  auto contexts = std::make_unique<Contexts>();
-  const PassContext x{tree, *layout, level_planes, state, *contexts};
-  int stop_plane = -1;
-  bool stop_in_refinement = false;
-  uint32_t stop = 0;
-  for (int p = planes - 1; p >= 0; --p) {
-    if (!significance_pass(io, x, p, stop)) {
-      stop_plane = p;
-      break;
-    }
-    if (!refinement_pass(io, x, p, stop)) {
-      stop_plane = p;
-      stop_in_refinement = true;
-      break;
-    }
-  }
-  out.complete = stop_plane < 0;
-  out.complete_planes = out.complete ? planes : planes - 1 - stop_plane;
-  out.corrupt = io.coder.corrupt();
-  out.bytes_read = std::min<uint64_t>(io.coder.bytes_read(), bytes.size());
-
-  // Lowest known plane of each significant component: 0 when complete; else the cut plane for
-  // components the cut pass already reached, one above for the others.
-  for (uint32_t idx = 0; idx < 3 * tree.size(); ++idx) {
-    const uint8_t sp = state.significant_plane[idx];
-    if (sp == kInsignificant) continue;
-    int known = 0;
-    if (!out.complete) {
-      const bool reached = sp == stop_plane || (stop_in_refinement && idx < stop);
-      known = reached ? stop_plane : stop_plane + 1;
-    }
-    int32_t& m = state.magnitude[idx];
-    const double r = reconstruct(m, known, quantizer.rounding) * quantizer.step;
-    const bool negative = state.negative[idx];
-    out.coefficients[idx / 3][static_cast<int>(idx % 3)] = negative ? -r : r;
-    if (negative) m = -m;
-  }
+  reconstruct_significant(*d, state, quantizer, [&](uint32_t idx, double value) {
+    out.coefficients[idx / 3][static_cast<int>(idx % 3)] = value;
+    if (value < 0) state.magnitude[idx] = -state.magnitude[idx];
+  });
   out.quantized = std::move(state.magnitude);
+  out.quantized.resize(3 * tree.size());  // the header was cut: nothing known, all zero
+  out.planes = d->status.planes;
+  out.complete_planes = d->status.complete_planes;
+  out.complete = d->status.complete;
+  out.corrupt = d->status.corrupt;
+  out.bytes_read = d->status.bytes_read;
   return out;
 }
 
 }  // namespace srwave
+
+namespace srwave::codec {
+
+Result<StreamStatus> decode_coefficients_into(const CoefficientTree& tree,
+                                              std::span<const uint8_t> bytes,
+                                              const QuantizerOptions& quantizer,
+                                              std::span<const uint32_t> slot, std::span<Vec3d> out,
+                                              PlaneState& state) {
+  auto d = decode_passes(tree, bytes, quantizer, state);
+  if (!d) return d.error();
+  reconstruct_significant(*d, state, quantizer, [&](uint32_t idx, double value) {
+    out[slot[idx / 3]][static_cast<int>(idx % 3)] = value;
+  });
+  return d->status;
+}
+
+}  // namespace srwave::codec

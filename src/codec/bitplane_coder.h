@@ -43,10 +43,18 @@ struct PlaneState {
   std::vector<int32_t> magnitude;  // bits known so far (< 2^30; the decoder's output in place)
   std::vector<uint8_t> significant_plane;
   std::vector<uint8_t> negative;
-  explicit PlaneState(size_t entries)
-      : magnitude(3 * entries, 0),
-        significant_plane(3 * entries, kInsignificant),
-        negative(3 * entries, 0) {}
+  // Per entry: the plane at which its first component became significant (the highest of its
+  // components' planes), kInsignificant before. One byte tells a pass what it needs of an
+  // entry that has nothing significant, and of the parent's state for the entry decision.
+  std::vector<uint8_t> entry_plane;
+  explicit PlaneState(size_t entries = 0) { reset(entries); }
+  // The state before any pass, keeping the arrays' memory (a decoder of many streams reuses it).
+  void reset(size_t entries) {
+    magnitude.assign(3 * entries, 0);
+    significant_plane.assign(3 * entries, kInsignificant);
+    negative.assign(3 * entries, 0);
+    entry_plane.assign(entries, kInsignificant);
+  }
 };
 
 struct PassContext {
@@ -57,64 +65,92 @@ struct PassContext {
   Contexts& contexts;
 };
 
-inline int parent_state(const PlaneState& s, uint32_t parent, int c, int plane) {
-  if (parent == kNoParent) return 0;
-  const uint8_t sp = s.significant_plane[3 * parent + c];
+// Parent state from the parent's significance plane sp (of one component, or of the entry
+// for the maximum over its components): insignificant / significant at p or p + 1 / higher.
+inline int parent_state(uint8_t sp, int plane) {
   if (sp == kInsignificant) return 1;
   return sp <= plane + 1 ? 2 : 3;
 }
+
+// A pass works on a local copy of the bit source (moved in and back): a local whose address
+// never escapes can live in registers, while the original behind a reference would be
+// reloaded after every byte store of the pass.
+template <class Io>
+struct LocalIo {
+  Io& owner;
+  Io io;
+  explicit LocalIo(Io& o) : owner(o), io(std::move(o)) {}
+  ~LocalIo() { owner = std::move(io); }
+  LocalIo(const LocalIo&) = delete;
+  LocalIo& operator=(const LocalIo&) = delete;
+};
 
 // Significance pass of `plane`. Io provides code(model, index, plane), code_any(model, entry,
 // plane), code_sign(model, index), stopped() and significant(index, plane). Returns false with
 // `stop` = the component index where the bit source stopped.
 template <class Io>
-bool significance_pass(Io& io, const PassContext& x, int plane, uint32_t& stop) {
-  PlaneState& s = x.state;
+[[gnu::always_inline]] inline bool significance_pass(Io& source, const PassContext& x, int plane,
+                                                     uint32_t& stop) {
+  LocalIo<Io> local(source);
+  Io& io = local.io;
+  // Raw pointers in locals: the uint8_t stores below may alias anything, vectors' internals
+  // included, so reading through the vectors would reload them after every store.
+  uint8_t* const sig = x.state.significant_plane.data();
+  uint8_t* const neg = x.state.negative.data();
+  uint8_t* const entry_plane = x.state.entry_plane.data();
+  int32_t* const magnitude = x.state.magnitude.data();
+  const uint32_t* const parents = x.tree.parent.data();
+  Contexts& ctx = x.contexts;
+  const int max_level = x.layout.max_level;
   for (const Run& run : x.layout.runs) {
     const int top = x.level_planes[run.level];
     if (plane >= top) continue;
-    const int lb = std::min(x.layout.max_level - run.level, kLevelBuckets - 1);
+    const int lb = std::min(max_level - run.level, kLevelBuckets - 1);
     const int pb = std::min(top - 1 - plane, kPlaneBuckets - 1);
+    BitModel* const vertex_models = ctx.vertex + lb * kPlaneBuckets + pb;
     for (uint32_t i = run.begin; i < run.end; ++i) {
       const uint32_t base = 3 * i;
-      uint8_t* sp = &s.significant_plane[base];
-      int count = (sp[0] != kInsignificant) + (sp[1] != kInsignificant) + (sp[2] != kInsignificant);
-      if (count == 3) continue;
-      const uint32_t parent = x.tree.parent[i];
+      const uint32_t parent = parents[i];
+      uint8_t* sp = sig + base;
+      int count = 0;
       bool implied = false;
-      if (count == 0) {
-        // One decision for the usual case: the whole entry stays insignificant.
-        int ps = 0;
-        for (int c = 0; c < 3; ++c) ps = std::max(ps, parent_state(s, parent, c, plane));
-        BitModel& m = x.contexts.vertex[(ps * kLevelBuckets + lb) * kPlaneBuckets + pb];
+      if (entry_plane[i] == kInsignificant) {
+        // One decision for the usual case: the whole entry stays insignificant. Context: the
+        // parent's state, the maximum over its components.
+        const int ps = parent == kNoParent ? 0 : parent_state(entry_plane[parent], plane);
+        BitModel& m = vertex_models[ps * kLevelBuckets * kPlaneBuckets];
         const bool any = io.code_any(m, i, plane);
         if (io.stopped()) return stop = base, false;
         if (!any) continue;
         implied = true;  // some component becomes significant: the last one if no other did
+      } else {
+        count = (sp[0] != kInsignificant) + (sp[1] != kInsignificant) + (sp[2] != kInsignificant);
+        if (count == 3) continue;
       }
       for (int c = 0; c < 3; ++c) {
         if (sp[c] != kInsignificant) continue;
+        const uint8_t parent_sp = parent == kNoParent ? kInsignificant : sig[3 * parent + c];
         bool bit = true;
         if (!(implied && c == 2 && count == 0)) {
-          const int ps = parent_state(s, parent, c, plane);
+          const int ps = parent == kNoParent ? 0 : parent_state(parent_sp, plane);
           const int others = std::min(count, kOtherStates - 1);
           BitModel& m =
-              x.contexts.significance
-                  [(((c * kParentStates + ps) * kOtherStates + others) * kLevelBuckets + lb) *
-                       kPlaneBuckets +
-                   pb];
+              ctx.significance[(((c * kParentStates + ps) * kOtherStates + others) * kLevelBuckets +
+                                lb) *
+                                   kPlaneBuckets +
+                               pb];
           bit = io.code(m, base + c, plane);
           if (io.stopped()) return stop = base + c, false;
         }
         if (!bit) continue;
         int sign_state = 0;
-        if (parent != kNoParent && s.significant_plane[3 * parent + c] != kInsignificant)
-          sign_state = 1 + s.negative[3 * parent + c];
-        const bool negative = io.code_sign(x.contexts.sign[c * 3 + sign_state], base + c);
+        if (parent_sp != kInsignificant) sign_state = 1 + neg[3 * parent + c];
+        const bool negative = io.code_sign(ctx.sign[c * 3 + sign_state], base + c);
         if (io.stopped()) return stop = base + c, false;
         sp[c] = static_cast<uint8_t>(plane);
-        s.negative[base + c] = negative;
-        s.magnitude[base + c] = int32_t{1} << plane;
+        if (count == 0) entry_plane[i] = static_cast<uint8_t>(plane);
+        neg[base + c] = negative;
+        magnitude[base + c] = int32_t{1} << plane;
         io.significant(base + c, plane);
         ++count;
       }
@@ -126,19 +162,29 @@ bool significance_pass(Io& io, const PassContext& x, int plane, uint32_t& stop) 
 // Refinement pass of `plane`: one bit of every component significant at a higher plane.
 // Io::refined(index, plane) sees each update.
 template <class Io>
-bool refinement_pass(Io& io, const PassContext& x, int plane, uint32_t& stop) {
-  PlaneState& s = x.state;
+[[gnu::always_inline]] inline bool refinement_pass(Io& source, const PassContext& x, int plane,
+                                                   uint32_t& stop) {
+  LocalIo<Io> local(source);
+  Io& io = local.io;
+  const uint8_t* const sig = x.state.significant_plane.data();
+  const uint8_t* const entry_plane = x.state.entry_plane.data();
+  int32_t* const magnitude = x.state.magnitude.data();
+  Contexts& ctx = x.contexts;
   for (const Run& run : x.layout.runs) {
     if (plane + 1 >= x.level_planes[run.level]) continue;  // nothing significant above yet
-    for (uint32_t idx = 3 * run.begin; idx < 3 * run.end; idx += 3) {
+    for (uint32_t i = run.begin; i < run.end; ++i) {
+      // kInsignificant (0xFF) is above every plane: skip entries with nothing significant
+      // above this plane by their first component's plane.
+      if (entry_plane[i] == kInsignificant || entry_plane[i] <= plane) continue;
+      const uint32_t idx = 3 * i;
       for (int c = 0; c < 3; ++c) {
-        const uint8_t sp = s.significant_plane[idx + c];
+        const uint8_t sp = sig[idx + c];
         if (sp == kInsignificant || sp <= plane) continue;
-        BitModel& m = x.contexts.refinement[c * 2 + (sp == plane + 1)];
+        BitModel& m = ctx.refinement[c * 2 + (sp == plane + 1)];
         const bool bit = io.code(m, idx + c, plane);
         if (io.stopped()) return stop = idx + c, false;
-        const int32_t before = s.magnitude[idx + c];
-        s.magnitude[idx + c] = before | (int32_t{bit} << plane);
+        const int32_t before = magnitude[idx + c];
+        magnitude[idx + c] = before | (int32_t{bit} << plane);
         io.refined(idx + c, plane, before);
       }
     }
@@ -152,5 +198,22 @@ inline double reconstruct(int32_t magnitude, int known, double rounding) {
   if (magnitude == 0) return 0;
   return magnitude + 0.5 * static_cast<double>(uint64_t{1} << known) - rounding;
 }
+
+// What decoding a stream tells besides the coefficients (as in DecodedCoefficients).
+struct StreamStatus {
+  int planes = 0, complete_planes = 0;
+  bool complete = false, corrupt = false;
+  uint64_t bytes_read = 0;
+};
+
+// decode_coefficients for a caller that gathers many streams in one array: the reconstruction
+// of entry k's significant components goes to out[slot[k]]; nothing else is written (so the
+// other components keep the zeros the caller put there). `state` is scratch, reused between
+// calls to spare allocations.
+Result<StreamStatus> decode_coefficients_into(const CoefficientTree& tree,
+                                              std::span<const uint8_t> bytes,
+                                              const QuantizerOptions& quantizer,
+                                              std::span<const uint32_t> slot, std::span<Vec3d> out,
+                                              PlaneState& state);
 
 }  // namespace srwave::codec

@@ -1,14 +1,16 @@
 // Codec frames: local_frames with border vertices anchored to global data (codec_frames.h).
 #include "codec/codec_frames.h"
 
-#include <cmath>
+#include <algorithm>
 
 namespace srwave::codec {
 
 CodecFrames::CodecFrames(const SrHierarchy& h, const PatchTransform& t) : h_(h), c_(t.level) {
+  if (c_ + 1 > h.levels()) return;
+  anchor_first_ = h.first_odd(c_ + 1);
+  anchor_normal_.resize(h.odd_count(c_ + 1));
   if (c_ + 2 > h.levels()) return;
   const uint32_t first = h.first_odd(c_ + 2), end = h.total_vertex_count();
-  const uint32_t anchor_first = h.first_odd(c_ + 1);
   anchor_.assign(end - first, UINT32_MAX);
   for (uint32_t v = first; v < end; ++v) {
     if (t.vertex_stream[v] != kBorderStream) continue;
@@ -16,33 +18,24 @@ CodecFrames::CodecFrames(const SrHierarchy& h, const PatchTransform& t) : h_(h),
     const auto& [a, b] = h.parent(v);
     const uint32_t odd_end = std::max(a, b);
     if (odd_end < first)
-      anchor_[v - first] = odd_end >= anchor_first ? odd_end : UINT32_MAX;
+      anchor_[v - first] = odd_end >= anchor_first_ ? odd_end : UINT32_MAX;
     else
       anchor_[v - first] = anchor_[odd_end - first];
   }
 }
 
-std::vector<LocalFrame> CodecFrames::level_frames(int level, std::span<const Vec3d> positions) {
-  std::vector<LocalFrame> frames = local_frames(h_, level, positions);
-  if (level == c_ + 1) {
-    anchor_normal_.resize(frames.size());
-    for (size_t i = 0; i < frames.size(); ++i) anchor_normal_[i] = frames[i].normal;
-  }
-  if (level < c_ + 2 || anchor_.empty()) return frames;
-  const uint32_t first = h_.first_odd(level), base = h_.first_odd(c_ + 2);
-  const uint32_t anchor_first = h_.first_odd(c_ + 1);
-  for (uint32_t i = 0; i < frames.size(); ++i) {
-    const uint32_t anchor = anchor_[first + i - base];
-    if (anchor == UINT32_MAX) continue;
-    const Vec3d n = anchor_normal_[anchor - anchor_first];
-    const auto& [a, b] = h_.parent(first + i);
-    const Vec3d edge = positions[b] - positions[a];
-    Vec3d t = normalized(edge - dot(edge, n) * n);
-    if (squared_norm(t) == 0)
-      t = normalized(cross(n, std::abs(n.x) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0}));
-    frames[i] = {n, t, cross(n, t)};
-  }
-  return frames;
+void CodecFrames::sum_normals(int level, std::span<Vec3d> data) const {
+  const uint32_t first = h_.first_odd(level);
+  std::fill(data.begin() + first, data.begin() + h_.vertex_count[level], Vec3d{0, 0, 0});
+  // Faces in id order, as local_frames adds them: the same sums to the last bit.
+  const uint32_t* edge_vertex = h_.edge_vertex[level - 1].data();
+  for_each_face(h_, level - 1, [&](uint32_t f, const Tri& t) {
+    const Vec3d n = cross(data[t[1]] - data[t[0]], data[t[2]] - data[t[0]]);
+    const uint32_t* m = edge_vertex + 3 * size_t{f};
+    data[m[0]] += n;
+    data[m[1]] += n;
+    data[m[2]] += n;
+  });
 }
 
 }  // namespace srwave::codec

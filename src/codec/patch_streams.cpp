@@ -1,9 +1,12 @@
 // Stream layouts, stream decoding and reconstruction (patch_streams.h).
 #include "codec/patch_streams.h"
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <optional>
+
+#include "codec/bitplane_coder.h"
 
 namespace srwave::codec {
 
@@ -14,20 +17,57 @@ std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransf
     const uint32_t s = t.vertex_stream[v];
     return s == kGlobalStream ? 0 : s == kBorderStream ? 1 : 2 + s;
   };
-  std::vector<StreamLayout> slots(2 + t.patch_count);
+  std::vector<StreamLayout> slots(2 + size_t{t.patch_count});
   slots[0].id = kGlobalStream;
   slots[1].id = kBorderStream;
   for (uint32_t p = 0; p < t.patch_count; ++p) slots[2 + p].id = p;
-  const CoefficientTree all = coefficient_tree(h);
+  // Sized once, then filled in id order (coarse to fine): a stream's entries are its vertices.
+  std::vector<uint32_t> fill(slots.size(), 0);
+  for (uint32_t v = first; v < end; ++v) ++fill[slot_of(v)];
+  for (size_t s = 0; s < slots.size(); ++s) {
+    slots[s].vertices.resize(fill[s]);
+    slots[s].tree.parent.assign(fill[s], kNoParent);
+    slots[s].tree.level.resize(fill[s]);
+    fill[s] = 0;
+  }
   std::vector<uint32_t> local_index(end - first);
-  for (uint32_t v = first; v < end; ++v) {
-    StreamLayout& s = slots[slot_of(v)];
-    local_index[v - first] = static_cast<uint32_t>(s.vertices.size());
-    s.vertices.push_back(v);
-    const uint32_t parent = all.parent[v - first];
-    const bool same = parent != kNoParent && slot_of(first + parent) == slot_of(v);
-    s.tree.parent.push_back(same ? local_index[parent] : kNoParent);
-    s.tree.level.push_back(all.level[v - first]);
+  for (int j = 1; j <= h.levels(); ++j)
+    for (uint32_t v = h.first_odd(j); v < h.vertex_count[j]; ++v) {
+      StreamLayout& s = slots[slot_of(v)];
+      const uint32_t k = fill[&s - slots.data()]++;
+      local_index[v - first] = k;
+      s.vertices[k] = v;
+      s.tree.level[k] = static_cast<uint8_t>(j);
+    }
+  // Parents by coefficient_tree's rule (codec.h); a parent in another stream is none. An odd
+  // vertex of level j + 1 on an edge of level j with one odd end (half of a coarser edge) has
+  // that end as its parent.
+  auto link = [&](uint32_t v, uint32_t parent) {
+    const uint32_t slot = slot_of(v);
+    if (slot_of(parent) == slot)
+      slots[slot].tree.parent[local_index[v - first]] = local_index[parent - first];
+  };
+  for (int j = 1; j < h.levels(); ++j) {
+    const uint32_t odd = h.first_odd(j);
+    for (uint32_t v = h.first_odd(j + 1); v < h.vertex_count[j + 1]; ++v) {
+      const auto& [a, b] = h.parent(v);
+      if (a >= odd && b >= odd) continue;  // inside a coarse face: below
+      link(v, a >= odd ? a : b);
+    }
+  }
+  // The edges with two odd ends are those of the centre children (m0, m1, m2) of the faces of
+  // level j - 1: each parallels a coarse edge, whose odd vertex is the parent (child 4f + 3,
+  // halfedge k: the third vertex of the centre face).
+  for (int j = 1; j < h.levels(); ++j) {
+    const uint32_t* coarse = h.edge_vertex[j - 1].data();
+    const uint32_t* fine = h.edge_vertex[j].data();
+    for (size_t f = 0; f < h.face_count[j - 1]; ++f) {
+      const uint32_t* m = coarse + 3 * f;
+      const uint32_t* centre = fine + 3 * (4 * f + 3);
+      link(centre[0], m[2]);
+      link(centre[1], m[0]);
+      link(centre[2], m[1]);
+    }
   }
   std::vector<StreamLayout> out;
   for (StreamLayout& s : slots)
@@ -41,17 +81,19 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
                                                  std::span<Vec3d> local) {
   std::vector<StreamDecode> out(layouts.size());
   std::vector<std::optional<Error>> errors(layouts.size());
+  // One decoder state per thread, reused from stream to stream.
+  tbb::enumerable_thread_specific<PlaneState> scratch;
   tbb::parallel_for(size_t{0}, layouts.size(), [&](size_t s) {
     const StreamLayout& layout = layouts[s];
     if (bytes[s].empty()) return;  // nothing received: zeros
-    auto decoded = decode_coefficients(layout.tree, bytes[s], quantizer);
+    // The stream's coefficients go straight to their vertices' entries.
+    auto decoded = decode_coefficients_into(layout.tree, bytes[s], quantizer, layout.vertices,
+                                            local, scratch.local());
     if (!decoded) {
       errors[s] = decoded.error();
       return;
     }
     out[s] = {decoded->bytes_read, decoded->complete_planes, decoded->complete};
-    for (size_t k = 0; k < layout.vertices.size(); ++k)
-      local[layout.vertices[k]] = decoded->coefficients[k];
   });
   for (size_t s = 0; s < layouts.size(); ++s)
     if (errors[s]) return *errors[s];

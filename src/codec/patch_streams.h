@@ -29,9 +29,10 @@ struct StreamDecode {
   bool complete = false;
 };
 
-// Decodes every stream from its bytes (possibly a prefix) into `local`, indexed by odd vertex
-// id - first_odd(1): weighted local coefficients (zero where nothing was decoded). Streams run
-// in parallel; results do not depend on the thread count.
+// Decodes every stream from its bytes (possibly a prefix) into `local`, indexed by vertex id:
+// weighted local coefficients. Only what was decoded is written: `local` must be zero on entry
+// (so it stays zero where nothing was decoded). Streams run in parallel; results do not depend
+// on the thread count.
 Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> layouts,
                                                  std::span<const std::span<const uint8_t>> bytes,
                                                  const QuantizerOptions& quantizer,

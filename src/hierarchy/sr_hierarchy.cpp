@@ -1,5 +1,7 @@
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include "srwave/hierarchy.h"
 
 namespace srwave {
@@ -19,9 +21,10 @@ void assign_vertex_halfedges(Connectivity& c) {
 // Refines level j (connectivity c, odd ids on its halfedges) into level j + 1.
 // Parent halfedge 3f + k splits into a first half in child k (local k) and a second half in
 // child (k + 1) % 3 (local k); corner child i meets the centre child 3 at its local (i + 1) % 3,
-// the centre's local (i + 2) % 3.
+// the centre's local (i + 2) % 3. Without `vertex_halfedges` the result has faces and twins
+// only (all that numbering the next level's edges needs).
 Connectivity refine(const Connectivity& c, std::span<const uint32_t> edge_vertex,
-                    uint32_t fine_vertex_count) {
+                    uint32_t fine_vertex_count, bool vertex_halfedges = true) {
   Connectivity fine;
   fine.vertex_count = fine_vertex_count;
   const size_t nf = c.triangles.size();
@@ -51,7 +54,7 @@ Connectivity refine(const Connectivity& c, std::span<const uint32_t> edge_vertex
       fine.twin[base + 3 * ((k + 1) % 3) + k] = 12 * gf + 3 * gk + gk;
     }
   }
-  assign_vertex_halfedges(fine);
+  if (vertex_halfedges) assign_vertex_halfedges(fine);
   return fine;
 }
 
@@ -67,6 +70,19 @@ void number_edges(const Connectivity& c, uint32_t first_id, std::vector<uint32_t
     parent_edge.push_back({c.source(h), c.target(h)});
     ++next;
   }
+}
+
+// Edges of levels 0..levels-1 of the refinement of `c`: each edge splits in two and each face
+// adds three (E_{j+1} = 2 E_j + 3 F_j). Stops counting past 2^32.
+uint64_t edge_total(const Connectivity& c, int levels) {
+  const auto boundary = static_cast<uint64_t>(std::count(c.twin.begin(), c.twin.end(), kNoIndex));
+  uint64_t edges = (c.halfedge_count() + boundary) / 2, faces = c.triangles.size(), total = 0;
+  for (int j = 0; j < levels && total < (uint64_t{1} << 32); ++j) {
+    total += edges;
+    edges = 2 * edges + 3 * faces;
+    faces *= 4;
+  }
+  return total;
 }
 
 }  // namespace
@@ -96,6 +112,9 @@ Result<SrHierarchy> build_hierarchy(std::span<const Tri> base_triangles, uint32_
   h.vertex_count.push_back(base_vertex_count);
   h.face_count.push_back(static_cast<uint32_t>(base_triangles.size()));
   Connectivity level = std::move(base.value());
+  // parent_edge gets one entry per edge of levels 0..J-1: reserved at once, not regrown.
+  const uint64_t odd_total = edge_total(level, levels);
+  if (odd_total < kNoIndex) h.parent_edge.reserve(odd_total);
   for (int j = 0; j < levels; ++j) {
     // Vertex ids must fit in 32 bits: V_{j+1} = V_j + E_j.
     const uint64_t edges = (uint64_t{level.halfedge_count()} +
@@ -113,7 +132,7 @@ Result<SrHierarchy> build_hierarchy(std::span<const Tri> base_triangles, uint32_
     const uint32_t fine_count = h.vertex_count.back() + static_cast<uint32_t>(edges);
     h.vertex_count.push_back(fine_count);
     h.face_count.push_back(h.face_count.back() * 4);
-    if (j + 1 < levels) level = refine(level, h.edge_vertex.back(), fine_count);
+    if (j + 1 < levels) level = refine(level, h.edge_vertex.back(), fine_count, false);
   }
   return h;
 }
@@ -130,21 +149,22 @@ void for_each_level(const SrHierarchy& h, int last_level,
 }
 
 std::vector<Tri> level_triangles(const SrHierarchy& h, int level) {
-  std::vector<Tri> current = h.base_triangles;
+  // One array of the final size, refined in place level by level: face f's children 4f..4f+3
+  // lie at or after f, so walking f downwards reads every face before it is overwritten.
+  std::vector<Tri> faces(h.face_count[level]);
+  std::copy(h.base_triangles.begin(), h.base_triangles.end(), faces.begin());
   for (int j = 0; j < level; ++j) {
-    std::vector<Tri> next(current.size() * 4);
-    const std::vector<uint32_t>& ev = h.edge_vertex[j];
-    for (size_t f = 0; f < current.size(); ++f) {
-      const Tri& t = current[f];
+    const uint32_t* ev = h.edge_vertex[j].data();
+    for (size_t f = h.face_count[j]; f-- > 0;) {
+      const Tri t = faces[f];
       const uint32_t m0 = ev[3 * f], m1 = ev[3 * f + 1], m2 = ev[3 * f + 2];
-      next[4 * f] = {t[0], m0, m2};
-      next[4 * f + 1] = {m0, t[1], m1};
-      next[4 * f + 2] = {m2, m1, t[2]};
-      next[4 * f + 3] = {m0, m1, m2};
+      faces[4 * f] = {t[0], m0, m2};
+      faces[4 * f + 1] = {m0, t[1], m1};
+      faces[4 * f + 2] = {m2, m1, t[2]};
+      faces[4 * f + 3] = {m0, m1, m2};
     }
-    current = std::move(next);
   }
-  return current;
+  return faces;
 }
 
 TriMesh finest_mesh(const SrHierarchy& h, std::span<const Vec3d> positions) {
