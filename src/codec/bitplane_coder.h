@@ -196,7 +196,8 @@ template <class Io>
 // the midpoint of the interval of |x| / q those bits leave, [m - r, m + 2^known - r).
 inline double reconstruct(int32_t magnitude, int known, double rounding) {
   if (magnitude == 0) return 0;
-  return magnitude + 0.5 * static_cast<double>(uint64_t{1} << known) - rounding;
+  // 2^known from a signed integer: one conversion instruction (unsigned 64-bit takes several).
+  return magnitude + 0.5 * static_cast<double>(int64_t{1} << known) - rounding;
 }
 
 // What decoding a stream tells besides the coefficients (as in DecodedCoefficients).

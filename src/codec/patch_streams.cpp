@@ -4,11 +4,34 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <cstdint>
 #include <optional>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "codec/bitplane_coder.h"
 
 namespace srwave::codec {
+namespace {
+
+// The output array is the largest fresh allocation of a decode (24 bytes per SR vertex), and
+// touching it first costs a page fault per 4 KiB page, which on some virtual machines is more
+// than the synthesis itself. Transparent huge pages, where the kernel offers them on request
+// (Linux "madvise" mode), take one fault per 2 MiB. Call between reserve() and the first write.
+void advise_huge_pages(std::vector<Vec3d>& v) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr uintptr_t kHuge = uintptr_t{1} << 21;
+  const auto begin = (reinterpret_cast<uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
+  const auto end = reinterpret_cast<uintptr_t>(v.data() + v.capacity()) & ~(kHuge - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)v;
+#endif
+}
+
+}  // namespace
 
 std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransform& t) {
   const uint32_t first = h.vertex_count[0], end = h.total_vertex_count();
@@ -106,7 +129,10 @@ std::vector<Vec3d> reconstruct_positions(const SrHierarchy& h, const PatchTransf
                                          std::span<const Vec3d> local,
                                          std::span<const double> weights,
                                          const LiftingOptions& lifting) {
-  std::vector<Vec3d> data(h.total_vertex_count());
+  std::vector<Vec3d> data;
+  data.reserve(h.total_vertex_count());
+  advise_huge_pages(data);
+  data.resize(h.total_vertex_count());
   std::copy(base_positions.begin(), base_positions.end(), data.begin());
   CodecFrames frames(h, transform);
   std::vector<double> inverse(weights.size());
