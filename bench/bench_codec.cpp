@@ -1,20 +1,38 @@
-// Throughput of the embedded coefficient coder (entropy coding only, one thread) at ~4 bits per
-// SR vertex on a ~1.66M-vertex SR mesh.
+// Throughput of the codec on a ~1.66M-vertex SR mesh, one thread: the embedded coefficient coder
+// alone (entropy coding only) and the whole mesh codec (encode_mesh / decode_mesh of a .srw file
+// at 4 bits per SR vertex), against Draco decoding the same SR mesh in the same run.
 //
-// Mesh: as bench_wavelet, the CGAL sample fandisk refined 4 times (lazy) with a small
-// displacement (1e-3 of the diagonal), analysed with Butterfly; coefficients in local frames.
-// The step q is searched so that the full stream is about 4 bits per SR vertex.
+// Mesh (bench_mesh.h): the CGAL sample fandisk refined 4 times (lazy) with a small displacement
+// (1e-3 of the diagonal), so no coefficient is zero. Coefficient benchmarks: Butterfly analysis,
+// local frames, the step q searched so that the full stream is about 4 bits per SR vertex. Mesh
+// benchmarks: encode_mesh with max_bytes = 4 V / 8 (V SR vertices; default options, and with the
+// base mesh's quantisation fixed to 12 bits, a single encoding), then decode_mesh of that file
+// (entropy decoding, synthesis and the parsing before them: Draco base, hierarchy, segmentation,
+// patch stencils). Draco: draco_encode of the finest SR mesh as a TriMesh (Edgebreaker, speed 0)
+// at 14 and 11 position bits; only draco_decode is timed.
 //
-//   ./build-codec/bench/bench_codec --benchmark_repetitions=5
-//   --benchmark_report_aggregates_only=true
+// Items are SR vertices (so items/s = SR vertices per second). After the runs the binary prints
+// the ratio of decode_mesh's items/s to Draco's (medians when repeated), the target being
+// at least 2, and the mesh decoder against its 10 M SR vertices/s target.
+//
+//   ./build/bench/bench_codec --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//   ./build/bench/bench_codec --benchmark_filter='Mesh|Draco' --benchmark_repetitions=5
+//
+// The console reporter is built in (it prints the ratios); use --benchmark_out=FILE
+// --benchmark_out_format=json for machine-readable results.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <string>
 
 #include "bench_mesh.h"
 #include "srwave/codec.h"
+#include "srwave/draco_mesh.h"
 #include "srwave/hierarchy.h"
+#include "srwave/mesh_codec.h"
 #include "srwave/mesh_io.h"
 #include "srwave/wavelet.h"
 
@@ -24,6 +42,11 @@ using namespace srwave;
 
 constexpr int kLevels = 4;
 constexpr double kTargetBpv = 4.0;
+
+const bench::BenchMesh& sr_mesh() {
+  static const bench::BenchMesh m = bench::fandisk_sr(kLevels);
+  return m;
+}
 
 struct Fixture {
   uint64_t sr_vertices = 0;
@@ -37,7 +60,7 @@ struct Fixture {
 const Fixture& fixture() {
   static const Fixture f = [] {
     Fixture x;
-    const bench::BenchMesh mesh = bench::fandisk_sr(kLevels);
+    const bench::BenchMesh& mesh = sr_mesh();
     const SrHierarchy* h = &mesh.hierarchy;
     const std::vector<Vec3d>& positions = mesh.positions;
     const double d = mesh.displacement;
@@ -104,6 +127,207 @@ void BM_DecodeHalfPrefix(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeHalfPrefix)->Unit(benchmark::kMillisecond);
 
+// ---- The whole mesh codec, one thread ----
+
+EncodeOptions mesh_encode_options() {
+  EncodeOptions o;
+  o.max_bytes = static_cast<uint64_t>(kTargetBpv * sr_mesh().hierarchy.total_vertex_count() / 8);
+  o.threads = 1;
+  return o;
+}
+
+double psnr(std::span<const Vec3d> a, std::span<const Vec3d> b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += squared_norm(a[i] - b[i]);
+  const double diagonal = bounding_box(std::vector<Vec3d>(b.begin(), b.end())).diagonal();
+  return 20 * std::log10(diagonal / std::sqrt(sum / double(a.size())));
+}
+
+struct MeshFixture {
+  uint64_t sr_vertices = 0;
+  std::string file;  // the .srw at 4 bits per SR vertex
+  double bpv = 0, psnr = 0;
+};
+
+const MeshFixture& mesh_fixture() {
+  static const MeshFixture f = [] {
+    const bench::BenchMesh& mesh = sr_mesh();
+    MeshFixture x;
+    x.sr_vertices = mesh.hierarchy.total_vertex_count();
+    auto e = encode_mesh(mesh.hierarchy, mesh.positions, mesh_encode_options());
+    if (!e) {
+      std::fprintf(stderr, "encode_mesh: %s\n", e.error().message.c_str());
+      std::exit(1);
+    }
+    x.file = std::move(e->file);
+    x.bpv = 8.0 * x.file.size() / x.sr_vertices;
+    x.psnr = psnr(e->reconstruction, e->sr_positions);
+    return x;
+  }();
+  return f;
+}
+
+void set_mesh_counters(benchmark::State& state, const MeshFixture& f) {
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * f.sr_vertices));
+  state.counters["sr_vertices"] = static_cast<double>(f.sr_vertices);
+  state.counters["bytes"] = static_cast<double>(f.file.size());
+  state.counters["bpv"] = f.bpv;
+  state.counters["psnr"] = f.psnr;
+}
+
+// Arg: base_position_bits. 0, the default: under a budget the encoder tries 10, 12 and 14 bits
+// for the base mesh and keeps the best file (three encodings); 12: one encoding.
+void BM_EncodeMesh(benchmark::State& state) {
+  const bench::BenchMesh& mesh = sr_mesh();
+  MeshFixture f = mesh_fixture();
+  EncodeOptions o = mesh_encode_options();
+  o.base_position_bits = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
+    if (!e || (o.base_position_bits == 0 && e->file != f.file)) {
+      state.SkipWithError("encode failed or not deterministic");
+      break;
+    }
+    if (o.base_position_bits != 0 && f.file != e->file) {  // this variant's own figures
+      f.bpv = 8.0 * e->file.size() / f.sr_vertices;
+      f.psnr = psnr(e->reconstruction, e->sr_positions);
+      f.file = std::move(e->file);
+    }
+    benchmark::DoNotOptimize(f.file.data());
+  }
+  set_mesh_counters(state, f);
+}
+BENCHMARK(BM_EncodeMesh)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
+
+void BM_DecodeMesh(benchmark::State& state) {
+  const MeshFixture& f = mesh_fixture();
+  const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(f.file.data()),
+                                       f.file.size());
+  DecodeOptions o;
+  o.threads = 1;
+  double parse = 0, entropy = 0, synthesis = 0;
+  for (auto _ : state) {
+    auto d = decode_mesh(bytes, o, "bench");
+    if (!d || d->positions.size() != f.sr_vertices) {
+      state.SkipWithError("decode failed");
+      break;
+    }
+    parse += d->seconds.parse;
+    entropy += d->seconds.entropy;
+    synthesis += d->seconds.synthesis;
+    benchmark::DoNotOptimize(d->positions.data());
+  }
+  set_mesh_counters(state, f);
+  // Where the time goes (wall milliseconds per decode).
+  const auto per_decode = benchmark::Counter::kAvgIterations;
+  state.counters["ms_parse"] = benchmark::Counter(1e3 * parse, per_decode);
+  state.counters["ms_entropy"] = benchmark::Counter(1e3 * entropy, per_decode);
+  state.counters["ms_synthesis"] = benchmark::Counter(1e3 * synthesis, per_decode);
+}
+BENCHMARK(BM_DecodeMesh)->Unit(benchmark::kMillisecond);
+
+// ---- Peer: Draco on the same SR mesh ----
+
+struct DracoStream {
+  std::vector<uint8_t> bytes;
+  uint64_t vertices = 0;  // what Draco decodes (Edgebreaker keeps the count on this mesh)
+};
+
+const DracoStream& draco_stream(int bits) {
+  static std::map<int, DracoStream> streams;
+  auto it = streams.find(bits);
+  if (it != streams.end()) return it->second;
+  const bench::BenchMesh& mesh = sr_mesh();
+  const TriMesh flat = finest_mesh(mesh.hierarchy, mesh.positions);
+  auto bytes = draco_encode(flat, {.position_bits = bits, .speed = 0});
+  auto decoded = bytes ? draco_decode(*bytes) : Result<TriMesh>(bytes.error());
+  if (!decoded) {
+    std::fprintf(stderr, "draco: %s\n", decoded.error().message.c_str());
+    std::exit(1);
+  }
+  DracoStream s{std::move(bytes.value()), decoded->vertex_count()};
+  return streams.emplace(bits, std::move(s)).first->second;
+}
+
+void BM_DracoDecode(benchmark::State& state) {
+  const int bits = static_cast<int>(state.range(0));
+  const DracoStream& s = draco_stream(bits);
+  const uint64_t sr_vertices = sr_mesh().hierarchy.total_vertex_count();
+  for (auto _ : state) {
+    auto d = draco_decode(s.bytes);
+    if (!d) {
+      state.SkipWithError("draco_decode failed");
+      break;
+    }
+    benchmark::DoNotOptimize(d->positions.data());
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sr_vertices));
+  state.counters["sr_vertices"] = static_cast<double>(sr_vertices);
+  state.counters["decoded_vertices"] = static_cast<double>(s.vertices);
+  state.counters["bytes"] = static_cast<double>(s.bytes.size());
+  state.counters["bpv"] = 8.0 * s.bytes.size() / sr_vertices;
+  state.counters["position_bits"] = bits;
+}
+BENCHMARK(BM_DracoDecode)->Arg(14)->Arg(11)->Unit(benchmark::kMillisecond);
+
+// The console reporter plus the ratios of items/s of the mesh decoder to Draco's, from the
+// medians when the runs were repeated (else the median of the single runs).
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) {
+      if (r.error_occurred) continue;
+      auto it = r.counters.find("items_per_second");
+      if (it == r.counters.end()) continue;
+      std::string name = r.run_name.function_name;
+      if (!r.run_name.args.empty()) name += "/" + r.run_name.args;
+      if (r.run_type == Run::RT_Aggregate) {
+        if (r.aggregate_name == "median") rates_[name].median = it->second.value;
+      } else {
+        rates_[name].runs.push_back(it->second.value);
+      }
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    const double decode = rate("BM_DecodeMesh");
+    if (decode > 0)
+      std::printf("decode_mesh: %.2f M SR vertices/s (target >= 10)\n", decode * 1e-6);
+    const double encode = rate("BM_EncodeMesh");
+    if (encode > 0) std::printf("encode_mesh: %.2f M SR vertices/s (target >= 2)\n", encode * 1e-6);
+    for (const char* peer : {"BM_DracoDecode/14", "BM_DracoDecode/11"}) {
+      const double draco = rate(peer);
+      if (draco > 0 && decode > 0)
+        std::printf("decode_mesh / %s: %.2f (Draco %.2f M vertices/s; target >= 2)\n", peer,
+                    decode / draco, draco * 1e-6);
+    }
+  }
+
+ private:
+  struct Rates {
+    double median = 0;
+    std::vector<double> runs;
+  };
+  double rate(const std::string& name) {
+    auto it = rates_.find(name);
+    if (it == rates_.end()) return 0;
+    Rates& r = it->second;
+    if (r.median > 0 || r.runs.empty()) return r.median;
+    std::sort(r.runs.begin(), r.runs.end());
+    const size_t n = r.runs.size();
+    return n % 2 ? r.runs[n / 2] : 0.5 * (r.runs[n / 2 - 1] + r.runs[n / 2]);
+  }
+  std::map<std::string, Rates> rates_;
+};
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}
