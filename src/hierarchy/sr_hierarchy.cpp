@@ -1,36 +1,15 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cstdint>
-
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
 #include "srwave/hierarchy.h"
 
 namespace srwave {
 namespace {
 
-// Reserves n elements of a large array about to be filled. The arrays of a fine level are first
-// touched here, at a page fault per 4 KiB, which on some virtual machines costs more than
-// filling them; where the kernel offers transparent huge pages on request (Linux "madvise"
-// mode), ask for them: one fault per 2 MiB.
-template <class T>
-void reserve_fresh(std::vector<T>& v, size_t n) {
-  v.reserve(n);
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr uintptr_t kHuge = uintptr_t{1} << 21;
-  const auto begin = (reinterpret_cast<uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
-  const auto end = reinterpret_cast<uintptr_t>(v.data() + v.capacity()) & ~(kHuge - 1);
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#endif
-}
-
 // Marks, for every vertex, an outgoing halfedge (a boundary one when there is one), as
 // build_connectivity does, for a level derived by refinement.
 void assign_vertex_halfedges(Connectivity& c) {
-  reserve_fresh(c.vertex_halfedge, c.vertex_count);
   c.vertex_halfedge.assign(c.vertex_count, kNoIndex);
   const uint32_t nh = c.halfedge_count();
   for (uint32_t h = 0; h < nh; ++h) {
@@ -49,9 +28,7 @@ Connectivity refine(const Connectivity& c, std::span<const uint32_t> edge_vertex
   Connectivity fine;
   fine.vertex_count = fine_vertex_count;
   const size_t nf = c.triangles.size();
-  reserve_fresh(fine.triangles, nf * 4);
   fine.triangles.resize(nf * 4);
-  reserve_fresh(fine.twin, nf * 12);
   fine.twin.assign(nf * 12, kNoIndex);
   for (uint32_t f = 0; f < nf; ++f) {
     const Tri& t = c.triangles[f];
@@ -84,7 +61,6 @@ Connectivity refine(const Connectivity& c, std::span<const uint32_t> edge_vertex
 // Numbers the odd vertices of the next level: one per edge, faces in order, edges k = 0..2.
 void number_edges(const Connectivity& c, uint32_t first_id, std::vector<uint32_t>& edge_vertex,
                   std::vector<std::array<uint32_t, 2>>& parent_edge) {
-  reserve_fresh(edge_vertex, c.halfedge_count());
   edge_vertex.assign(c.halfedge_count(), kNoIndex);
   uint32_t next = first_id;
   for (uint32_t h = 0; h < c.halfedge_count(); ++h) {
@@ -138,7 +114,7 @@ Result<SrHierarchy> build_hierarchy(std::span<const Tri> base_triangles, uint32_
   Connectivity level = std::move(base.value());
   // parent_edge gets one entry per edge of levels 0..J-1: reserved at once, not regrown.
   const uint64_t odd_total = edge_total(level, levels);
-  if (odd_total < kNoIndex) reserve_fresh(h.parent_edge, odd_total);
+  if (odd_total < kNoIndex) h.parent_edge.reserve(odd_total);
   for (int j = 0; j < levels; ++j) {
     // Vertex ids must fit in 32 bits: V_{j+1} = V_j + E_j.
     const uint64_t edges = (uint64_t{level.halfedge_count()} +
@@ -175,9 +151,7 @@ void for_each_level(const SrHierarchy& h, int last_level,
 std::vector<Tri> level_triangles(const SrHierarchy& h, int level) {
   // One array of the final size, refined in place level by level: face f's children 4f..4f+3
   // lie at or after f, so walking f downwards reads every face before it is overwritten.
-  std::vector<Tri> faces;
-  reserve_fresh(faces, h.face_count[level]);
-  faces.resize(h.face_count[level]);
+  std::vector<Tri> faces(h.face_count[level]);
   std::copy(h.base_triangles.begin(), h.base_triangles.end(), faces.begin());
   for (int j = 0; j < level; ++j) {
     const uint32_t* ev = h.edge_vertex[j].data();
