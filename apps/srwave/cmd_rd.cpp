@@ -238,8 +238,15 @@ Status write_plot(const std::string& output, const std::string& title,
   if (tmp.path.empty())
     return make_error(ErrorCode::kIo, "--plot: cannot create a temporary folder");
   const std::string dir = tmp.path.string();
+  // Curves in order of size (the whole stream is not always the largest file: an encoding
+  // without a budget may choose other base-mesh bits).
+  std::vector<const RdPoint*> order;
+  for (const RdPoint& p : points) order.push_back(&p);
+  std::stable_sort(order.begin(), order.end(),
+                   [](const RdPoint* x, const RdPoint* y) { return x->bytes < y->bytes; });
   std::string srwave, sr, draco;
-  for (const RdPoint& p : points) {
+  for (const RdPoint* point : order) {
+    const RdPoint& p = *point;
     if (!std::isfinite(p.psnr_input) || !(p.bpv > 0)) continue;
     if (p.codec == "srwave") {
       srwave += fmt::format("{} {}\n", p.bpv, p.psnr_input);
