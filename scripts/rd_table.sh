@@ -90,8 +90,8 @@ print("sample count for every point of a mesh. Bytes: the whole `.srw` file (hea
 print("mesh, segmentation, coefficients, container) and the whole Draco stream; bpv: bits per")
 print("vertex of the original input. srwave at Draco's PSNR: log-linear interpolation between the")
 print("two srwave points around it (the whole stream, `--full`, is the last point); `≤`: srwave's")
-print("lowest rate (the smallest file above the fixed")
-print("part: header, base mesh, segmentation) is above it already. Floor: the SR mesh itself")
+print("lowest rate (the smallest file above the fixed part: header, base mesh, segmentation) is")
+print("above it already. Floor: the SR mesh itself")
 print("against the input, which no rate can beat. Targets (issue): at Draco's 8-bit PSNR at most")
 print("1/3 of its bytes, at its 10-bit PSNR at most 2/3.\n")
 print("| mesh | own options | input V | SR V (base V, levels) | floor dB | Draco 8 bit "
