@@ -11,10 +11,12 @@ fi
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DSRWAVE_BUILD_FUZZ=ON -DSRWAVE_BUILD_TESTS=OFF -DSRWAVE_BUILD_BENCH=OFF \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer" >/dev/null
-cmake --build build-fuzz -j"$(nproc)" --target fuzz_mesh_io fuzz_coefficient_file fuzz_container >/dev/null
+cmake --build build-fuzz -j"$(nproc)" --target fuzz_mesh_io fuzz_coefficient_file fuzz_container \
+  fuzz_mesh_decode >/dev/null
 corpus=build-fuzz/corpus
-mkdir -p "$corpus/mesh" "$corpus/coefficients" "$corpus/container"
+mkdir -p "$corpus/mesh" "$corpus/coefficients" "$corpus/container" "$corpus/mesh_decode"
 cp tests/data/golden/*.srw "$corpus/container/"
+cp tests/data/golden/mesh_v2.srw "$corpus/mesh_decode/"
 cp tests/data/golden/*.srwc "$corpus/coefficients/"
 # The mesh target's first byte picks the format (0 off, 1 obj, 2 ply, 3 stl).
 samples=build-fuzz/data-cache/data/meshes
@@ -23,3 +25,4 @@ samples=build-fuzz/data-cache/data/meshes
 build-fuzz/fuzz/fuzz_mesh_io -max_total_time="$seconds" -max_len=65536 "$corpus/mesh"
 build-fuzz/fuzz/fuzz_coefficient_file -max_total_time="$seconds" "$corpus/coefficients"
 build-fuzz/fuzz/fuzz_container -max_total_time="$seconds" "$corpus/container"
+build-fuzz/fuzz/fuzz_mesh_decode -max_total_time="$seconds" -max_len=8192 "$corpus/mesh_decode"
