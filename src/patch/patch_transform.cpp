@@ -198,7 +198,17 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
   Rule r;
   for_each_level(h, J - 1, [&](int j, const Connectivity& c) {
     LevelStencils& out = s.levels[j];
+    detail::StencilWriter::reserve(out, out.odd_count);
     const RegionView global(c, Region{});
+    const std::vector<uint8_t> degree = detail::vertex_degrees(c);
+    // butterfly_rule on the whole mesh, with the regular case (nearly every edge) taken from
+    // the per-vertex degrees instead of fan walks: the same rule.
+    auto global_rule = [&](uint32_t he) {
+      if (detail::regular_edge(c, degree, he))
+        detail::regular_rule(c, he, r);
+      else
+        detail::butterfly_rule(global, he, r);
+    };
     const bool patched = j >= level;
     std::vector<uint32_t> vertex_patch;
     if (patched) vertex_patch = vertex_patches(c, t.face_patch[j]);
@@ -210,7 +220,7 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
       const uint32_t v = expected++;
       writer.begin_row(out);
       if (!patched) {
-        detail::butterfly_rule(global, he, r);
+        global_rule(he);
         writer.write(out, c.source(he), c.target(he), r);
         continue;
       }
@@ -218,14 +228,18 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
       const bool border = q != kNoIndex && q != p;
       t.vertex_stream[v] = border ? kBorderStream : p;
       if (rule == BorderRule::kNoPB) {
-        detail::butterfly_rule(global, he, r);
+        global_rule(he);
       } else if (border) {
         border_rule(ctx, he, p, q, r);
       } else if (rule == BorderRule::kPB || q == kNoIndex) {
-        // PB everywhere, and PB-SYM on the mesh boundary: the patch as an open surface.
-        detail::butterfly_rule(RegionView(c, Region{t.face_patch[j].data(), p}), he, r);
+        // PB everywhere, and PB-SYM on the mesh boundary: the patch as an open surface. When
+        // every face around both ends is in the patch, the region is the whole mesh there.
+        if (vertex_patch[c.source(he)] == p && vertex_patch[c.target(he)] == p)
+          global_rule(he);
+        else
+          detail::butterfly_rule(RegionView(c, Region{t.face_patch[j].data(), p}), he, r);
       } else {
-        detail::butterfly_rule(global, he, r);
+        global_rule(he);
         if (!rule_available(ctx, r, p)) ghost_rule(ctx, he, p, r);
       }
       writer.write(out, c.source(he), c.target(he), r);

@@ -108,6 +108,26 @@ void butterfly_points(const Connectivity& c, uint32_t he, uint32_t points[6]) {
   points[5] = tw == kNoIndex ? kNoIndex : far(prev_halfedge(tw));
 }
 
+std::vector<uint8_t> vertex_degrees(const Connectivity& c) {
+  // Low 7 bits: faces around the vertex (saturating); bit 7: an outgoing boundary halfedge. In
+  // a manifold mesh a vertex has one fan, so this is what valence() and interior() walk to.
+  std::vector<uint8_t> degree(c.vertex_count, 0);
+  const uint32_t nf = static_cast<uint32_t>(c.triangles.size());
+  for (uint32_t f = 0; f < nf; ++f)
+    for (uint32_t k = 0; k < 3; ++k) {
+      uint8_t& d = degree[c.triangles[f][k]];
+      if ((d & 0x7F) != 0x7F) ++d;
+      if (c.twin[3 * f + k] == kNoIndex) d |= 0x80;
+    }
+  return degree;
+}
+
+void regular_rule(const Connectivity& c, uint32_t he, Rule& out) {
+  out.kind = StencilKind::kRegular;
+  out.terms.clear();
+  butterfly_points(c, he, out.extras);
+}
+
 void butterfly_rule(const RegionView& view, uint32_t he, Rule& out) {
   const Connectivity& c = view.mesh();
   const uint32_t a = c.source(he), b = c.target(he);

@@ -62,6 +62,19 @@ std::vector<double> zorin_weights(uint32_t k);
 // to the region's surface.
 void butterfly_rule(const RegionView& view, uint32_t he, Rule& out);
 
+// Per vertex of a level: kRegularDegree when it is interior with six neighbours (the ends of a
+// regular Butterfly edge), computed for all vertices in one pass over the faces instead of two
+// fan walks per edge.
+inline constexpr uint8_t kRegularDegree = 6;
+std::vector<uint8_t> vertex_degrees(const Connectivity& c);
+// A regular edge of the whole mesh: butterfly_rule on the global view gives kRegular with
+// butterfly_points, which `regular_rule` writes directly.
+inline bool regular_edge(const Connectivity& c, const std::vector<uint8_t>& degree, uint32_t he) {
+  return c.twin[he] != kNoIndex && degree[c.source(he)] == kRegularDegree &&
+         degree[c.target(he)] == kRegularDegree;
+}
+void regular_rule(const Connectivity& c, uint32_t he, Rule& out);
+
 // The 8-point rule's vertices: c, d, far wings across (b, c), (c, a), (a, d), (d, b).
 // A far wing across a boundary edge of the mesh is kNoIndex.
 void butterfly_points(const Connectivity& c, uint32_t he, uint32_t points[6]);
@@ -74,9 +87,17 @@ class StencilWriter {
     out.row_start.push_back(static_cast<uint32_t>(out.extra_ids.size()));
   }
   void write(LevelStencils& out, uint32_t a, uint32_t b, const Rule& rule);
+  // Room for `rows` rows of the regular shape (6 ids), so a level fills without regrowing.
+  static void reserve(LevelStencils& out, uint32_t rows) {
+    out.row_start.reserve(size_t{rows} + 1);
+    out.row_shape.reserve(rows);
+    out.extra_ids.reserve(size_t{rows} * 6 + 64);
+  }
   static void end_level(LevelStencils& out) {
     out.row_start.push_back(static_cast<uint32_t>(out.extra_ids.size()));
-    out.extra_ids.shrink_to_fit();
+    // Shrinking copies the whole array: only worth it when much of it is unused.
+    if (out.extra_ids.capacity() - out.extra_ids.size() > out.extra_ids.size() / 8)
+      out.extra_ids.shrink_to_fit();
   }
 
  private:

@@ -87,17 +87,19 @@ Stencils build_stencils(const SrHierarchy& h, Predictor predictor) {
   detail::Rule rule;
   for_each_level(h, J - 1, [&](int j, const Connectivity& c) {
     LevelStencils& out = s.levels[j];
-    out.row_start.reserve(out.odd_count + 1);
-    out.row_shape.reserve(out.odd_count);
-    out.extra_ids.reserve(size_t{out.odd_count} * 6);
+    detail::StencilWriter::reserve(out, out.odd_count);
     const detail::RegionView view(c, detail::Region{});
+    const std::vector<uint8_t> degree = detail::vertex_degrees(c);
     const std::vector<uint32_t>& edge_vertex = h.edge_vertex[j];
     uint32_t expected = out.first_odd;
     for (uint32_t he = 0; he < c.halfedge_count(); ++he) {
       if (edge_vertex[he] != expected) continue;  // the edge was numbered from its twin
       ++expected;
       writer.begin_row(out);
-      detail::butterfly_rule(view, he, rule);
+      if (detail::regular_edge(c, degree, he))
+        detail::regular_rule(c, he, rule);
+      else
+        detail::butterfly_rule(view, he, rule);
       writer.write(out, c.source(he), c.target(he), rule);
     }
     writer.end_level(out);
