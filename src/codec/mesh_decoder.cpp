@@ -10,6 +10,7 @@
 #include "codec/base_mesh_coder.h"
 #include "codec/codec_payloads.h"
 #include "codec/patch_streams.h"
+#include "hierarchy/fresh_array.h"
 #include "srwave/container.h"
 #include "srwave/mesh_codec.h"
 
@@ -148,7 +149,8 @@ Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o
   out.seconds.parse = seconds_since(start);
   auto t = Clock::now();
   std::vector<std::span<const uint8_t>> spans(bytes.begin(), bytes.end());
-  std::vector<Vec3d> local(h.total_vertex_count(), Vec3d{0, 0, 0});
+  std::vector<Vec3d> local;
+  srwave::detail::assign_fresh(local, h.total_vertex_count(), Vec3d{0, 0, 0});
   auto decoded =
       decode_streams(streams, spans, {model->header.step, model->header.rounding}, local);
   if (!decoded) return make_error(ErrorCode::kCorrupt, name + ": " + decoded.error().message);

@@ -12,6 +12,7 @@
 #endif
 
 #include "codec/bitplane_coder.h"
+#include "hierarchy/fresh_array.h"
 
 namespace srwave::codec {
 namespace {
@@ -48,12 +49,15 @@ std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransf
   std::vector<uint32_t> fill(slots.size(), 0);
   for (uint32_t v = first; v < end; ++v) ++fill[slot_of(v)];
   for (size_t s = 0; s < slots.size(); ++s) {
+    srwave::detail::reserve_fresh(slots[s].vertices, fill[s]);
     slots[s].vertices.resize(fill[s]);
-    slots[s].tree.parent.assign(fill[s], kNoParent);
+    srwave::detail::assign_fresh(slots[s].tree.parent, fill[s], kNoParent);
+    srwave::detail::reserve_fresh(slots[s].tree.level, fill[s]);
     slots[s].tree.level.resize(fill[s]);
     fill[s] = 0;
   }
-  std::vector<uint32_t> local_index(end - first);
+  std::vector<uint32_t> local_index;
+  srwave::detail::assign_fresh(local_index, end - first, 0u);
   for (int j = 1; j <= h.levels(); ++j)
     for (uint32_t v = h.first_odd(j); v < h.vertex_count[j]; ++v) {
       StreamLayout& s = slots[slot_of(v)];

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "hierarchy/fresh_array.h"
 #include "srwave/hierarchy.h"
 
 namespace srwave {
@@ -10,7 +11,7 @@ namespace {
 // Marks, for every vertex, an outgoing halfedge (a boundary one when there is one), as
 // build_connectivity does, for a level derived by refinement.
 void assign_vertex_halfedges(Connectivity& c) {
-  c.vertex_halfedge.assign(c.vertex_count, kNoIndex);
+  detail::assign_fresh(c.vertex_halfedge, c.vertex_count, kNoIndex);
   const uint32_t nh = c.halfedge_count();
   for (uint32_t h = 0; h < nh; ++h) {
     const uint32_t v = c.source(h);
@@ -28,8 +29,9 @@ Connectivity refine(const Connectivity& c, std::span<const uint32_t> edge_vertex
   Connectivity fine;
   fine.vertex_count = fine_vertex_count;
   const size_t nf = c.triangles.size();
+  detail::reserve_fresh(fine.triangles, nf * 4);
   fine.triangles.resize(nf * 4);
-  fine.twin.assign(nf * 12, kNoIndex);
+  detail::assign_fresh(fine.twin, nf * 12, kNoIndex);
   for (uint32_t f = 0; f < nf; ++f) {
     const Tri& t = c.triangles[f];
     const uint32_t m0 = edge_vertex[3 * f], m1 = edge_vertex[3 * f + 1],
@@ -61,7 +63,7 @@ Connectivity refine(const Connectivity& c, std::span<const uint32_t> edge_vertex
 // Numbers the odd vertices of the next level: one per edge, faces in order, edges k = 0..2.
 void number_edges(const Connectivity& c, uint32_t first_id, std::vector<uint32_t>& edge_vertex,
                   std::vector<std::array<uint32_t, 2>>& parent_edge) {
-  edge_vertex.assign(c.halfedge_count(), kNoIndex);
+  detail::assign_fresh(edge_vertex, c.halfedge_count(), kNoIndex);
   uint32_t next = first_id;
   for (uint32_t h = 0; h < c.halfedge_count(); ++h) {
     if (edge_vertex[h] != kNoIndex) continue;
@@ -114,7 +116,7 @@ Result<SrHierarchy> build_hierarchy(std::span<const Tri> base_triangles, uint32_
   Connectivity level = std::move(base.value());
   // parent_edge gets one entry per edge of levels 0..J-1: reserved at once, not regrown.
   const uint64_t odd_total = edge_total(level, levels);
-  if (odd_total < kNoIndex) h.parent_edge.reserve(odd_total);
+  if (odd_total < kNoIndex) detail::reserve_fresh(h.parent_edge, odd_total);
   for (int j = 0; j < levels; ++j) {
     // Vertex ids must fit in 32 bits: V_{j+1} = V_j + E_j.
     const uint64_t edges = (uint64_t{level.halfedge_count()} +

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "hierarchy/fresh_array.h"
 #include "wavelet/stencil_rules.h"
 
 namespace srwave {
@@ -180,11 +181,12 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
   t.rule = rule;
   t.level = level;
   for (uint32_t p : face_patch) t.patch_count = std::max(t.patch_count, p + 1);
-  t.vertex_stream.assign(h.total_vertex_count(), kGlobalStream);
+  detail::assign_fresh(t.vertex_stream, h.total_vertex_count(), kGlobalStream);
   t.face_patch.resize(J + 1);
   t.face_patch[level].assign(face_patch.begin(), face_patch.end());
   for (int j = level; j < J; ++j) {
     std::vector<uint32_t>& fine = t.face_patch[j + 1];
+    detail::reserve_fresh(fine, t.face_patch[j].size() * 4);
     fine.resize(t.face_patch[j].size() * 4);
     for (size_t f = 0; f < t.face_patch[j].size(); ++f)
       std::fill_n(fine.begin() + 4 * f, 4, t.face_patch[j][f]);

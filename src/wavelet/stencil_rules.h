@@ -6,6 +6,7 @@
 #include <map>
 #include <vector>
 
+#include "hierarchy/fresh_array.h"
 #include "srwave/topology.h"
 #include "srwave/wavelet.h"
 
@@ -89,9 +90,9 @@ class StencilWriter {
   void write(LevelStencils& out, uint32_t a, uint32_t b, const Rule& rule);
   // Room for `rows` rows of the regular shape (6 ids), so a level fills without regrowing.
   static void reserve(LevelStencils& out, uint32_t rows) {
-    out.row_start.reserve(size_t{rows} + 1);
-    out.row_shape.reserve(rows);
-    out.extra_ids.reserve(size_t{rows} * 6 + 64);
+    reserve_fresh(out.row_start, size_t{rows} + 1);
+    reserve_fresh(out.row_shape, rows);
+    reserve_fresh(out.extra_ids, size_t{rows} * 6 + 64);
   }
   static void end_level(LevelStencils& out) {
     out.row_start.push_back(static_cast<uint32_t>(out.extra_ids.size()));
