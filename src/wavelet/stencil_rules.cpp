@@ -123,9 +123,25 @@ std::vector<uint8_t> vertex_degrees(const Connectivity& c) {
 }
 
 void regular_rule(const Connectivity& c, uint32_t he, Rule& out) {
+  // butterfly_points for an edge whose four wings exist, with each face's corner arithmetic
+  // done once: halfedge 3 f + k of face f, the vertex opposite it is corner (k + 2) % 3.
+  static constexpr uint32_t kNext[3] = {1, 2, 0}, kPrev[3] = {2, 0, 1};
+  const Tri* tri = c.triangles.data();
+  const uint32_t* twin = c.twin.data();
+  const uint32_t f = he / 3, k = he % 3;
+  const uint32_t tw = twin[he], g = tw / 3, l = tw % 3;
+  auto far = [&](uint32_t e) {
+    const uint32_t t = twin[e];
+    return tri[t / 3][kPrev[t % 3]];
+  };
   out.kind = StencilKind::kRegular;
   out.terms.clear();
-  butterfly_points(c, he, out.extras);
+  out.extras[0] = tri[f][kPrev[k]];
+  out.extras[1] = tri[g][kPrev[l]];
+  out.extras[2] = far(3 * f + kNext[k]);
+  out.extras[3] = far(3 * f + kPrev[k]);
+  out.extras[4] = far(3 * g + kNext[l]);
+  out.extras[5] = far(3 * g + kPrev[l]);
 }
 
 void butterfly_rule(const RegionView& view, uint32_t he, Rule& out) {
