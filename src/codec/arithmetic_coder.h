@@ -125,8 +125,13 @@ class ArithmeticDecoder {
   // decode() for a caller that stops at the first stopped(): the same bits and model updates,
   // without the check for a decoder that has already stopped.
   bool decode_running(BitModel& model) {
-    const bool bit = decode_running_with(model.p0);
-    if (!stopped_) model.update(bit);
+    if (pos_ + 2 > data_.size()) [[unlikely]] {
+      const bool bit = decode_near_end(model.p0);
+      if (!stopped_) model.update(bit);
+      return bit;
+    }
+    const bool bit = decode_far_from_end(model.p0);
+    model.update(bit);
     return bit;
   }
 
@@ -144,11 +149,16 @@ class ArithmeticDecoder {
     return decode_running_with(p0);
   }
   bool decode_running_with(uint32_t p0) {
-    // While the next two bytes exist, every byte read so far was real: no slack, and the at
-    // most two renormalisation steps (both sub-ranges are at least 256, as 1 <= p0 < 2^16)
-    // read without bounds checks. The same arithmetic as the general path.
     if (pos_ + 2 > data_.size()) [[unlikely]]
       return decode_near_end(p0);
+    return decode_far_from_end(p0);
+  }
+  // While the next two bytes exist, every byte read so far was real: no slack, and the at most
+  // two renormalisation steps (both sub-ranges are at least 256, as 1 <= p0 < 2^16) read
+  // without bounds checks. The same arithmetic as the general path, which alone can stop: here
+  // code < range holds before (checked when the first bytes are read, kept by every step) and
+  // so after, as code - bound < range - bound, code < bound and (code << 8) + 255 < range << 8.
+  bool decode_far_from_end(uint32_t p0) {
     const uint32_t bound = (range_ >> kProbabilityBits) * p0;
     const bool bit = code_ >= bound;
     if (bit) {
@@ -160,10 +170,6 @@ class ArithmeticDecoder {
     while (range_ < (1u << 24)) {
       range_ <<= 8;
       code_ = (code_ << 8) | data_[pos_++];
-    }
-    if (code_ >= range_) [[unlikely]] {
-      corrupt_ = stopped_ = true;
-      return false;
     }
     return bit;
   }
