@@ -154,27 +154,33 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
   return out;
 }
 
-// store(idx, value) with the reconstruction of every significant component idx (3 per entry),
-// in index order.
+// store(entry, component, value) with the reconstruction of every significant component
+// (index 3 entry + component), in index order.
 template <class Store>
 void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
                              const QuantizerOptions& quantizer, Store&& store) {
   if (!d.planes_decoded) return;
-  // Lowest known plane of each significant component: 0 when complete; else the cut plane for
-  // components the cut pass already reached, one above for the others.
-  for (uint32_t i = 0; i < state.entry_plane.size(); ++i) {
-    if (state.entry_plane[i] == kInsignificant) continue;
-    for (uint32_t idx = 3 * i; idx < 3 * i + 3; ++idx) {
-      const uint8_t sp = state.significant_plane[idx];
+  const uint8_t* const entry_plane = state.entry_plane.data();
+  const uint8_t* const sig = state.significant_plane.data();
+  const uint8_t* const negative = state.negative.data();
+  const int32_t* const magnitude = state.magnitude.data();
+  const uint32_t n = static_cast<uint32_t>(state.entry_plane.size());
+  const bool complete = d.status.complete;
+  for (uint32_t i = 0; i < n; ++i) {
+    if (entry_plane[i] == kInsignificant) continue;
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t idx = 3 * i + c;
+      const uint8_t sp = sig[idx];
       if (sp == kInsignificant) continue;
+      // Lowest known plane: 0 when complete; else the cut plane for components the cut pass
+      // already reached, one above for the others.
       int known = 0;
-      if (!d.status.complete) {
+      if (!complete) {
         const bool reached = sp == d.stop_plane || (d.stop_in_refinement && idx < d.stop);
         known = reached ? d.stop_plane : d.stop_plane + 1;
       }
-      const double r =
-          reconstruct(state.magnitude[idx], known, quantizer.rounding) * quantizer.step;
-      store(idx, state.negative[idx] ? -r : r);
+      const double r = reconstruct(magnitude[idx], known, quantizer.rounding) * quantizer.step;
+      store(i, c, negative[idx] ? -r : r);
     }
   }
 }
@@ -266,9 +272,9 @@ Result<DecodedCoefficients> decode_coefficients(const CoefficientTree& tree,
   if (!d) return d.error();
   DecodedCoefficients out;
   out.coefficients.assign(tree.size(), Vec3d{});
-  reconstruct_significant(*d, state, quantizer, [&](uint32_t idx, double value) {
-    out.coefficients[idx / 3][static_cast<int>(idx % 3)] = value;
-    if (value < 0) state.magnitude[idx] = -state.magnitude[idx];
+  reconstruct_significant(*d, state, quantizer, [&](uint32_t i, int c, double value) {
+    out.coefficients[i][c] = value;
+    if (value < 0) state.magnitude[3 * i + c] = -state.magnitude[3 * i + c];
   });
   out.quantized = std::move(state.magnitude);
   out.quantized.resize(3 * tree.size());  // the header was cut: nothing known, all zero
@@ -291,9 +297,10 @@ Result<StreamStatus> decode_coefficients_into(const CoefficientTree& tree,
                                               PlaneState& state) {
   auto d = decode_passes(tree, bytes, quantizer, state);
   if (!d) return d.error();
-  reconstruct_significant(*d, state, quantizer, [&](uint32_t idx, double value) {
-    out[slot[idx / 3]][static_cast<int>(idx % 3)] = value;
-  });
+  const uint32_t* const target = slot.data();
+  Vec3d* const values = out.data();
+  reconstruct_significant(*d, state, quantizer,
+                          [&](uint32_t i, int c, double value) { values[target[i]][c] = value; });
   return d->status;
 }
 
