@@ -37,9 +37,12 @@ void advise_huge_pages(std::vector<Vec3d>& v) {
 std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransform& t) {
   const uint32_t first = h.vertex_count[0], end = h.total_vertex_count();
   // Stream slot: 0 global, 1 border, 2 + p patch p.
-  auto slot_of = [&](uint32_t v) -> uint32_t {
-    const uint32_t s = t.vertex_stream[v];
-    return s == kGlobalStream ? 0 : s == kBorderStream ? 1 : 2 + s;
+  // Branch-free: s + 2 wraps the global (2^32 - 1) and border (2^32 - 2) streams to 1 and 0.
+  static_assert(kGlobalStream + 2 == 1 && kBorderStream + 2 == 0);
+  const uint32_t* const stream = t.vertex_stream.data();
+  auto slot_of = [stream](uint32_t v) -> uint32_t {
+    const uint32_t s = stream[v];
+    return (s + 2) ^ static_cast<uint32_t>(s >= kBorderStream);
   };
   std::vector<StreamLayout> slots(2 + size_t{t.patch_count});
   slots[0].id = kGlobalStream;

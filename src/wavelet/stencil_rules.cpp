@@ -200,17 +200,19 @@ StencilWriter::StencilWriter(Stencils& s) : s_(s) {
 
 uint16_t StencilWriter::shape_of(StencilKind kind, double wa, double wb,
                                  const std::vector<Term>& extras) {
-  std::vector<double> key = {static_cast<double>(kind), wa, wb};
-  for (const Term& e : extras) key.push_back(e.weight);
-  auto [it, inserted] = index_.emplace(std::move(key), static_cast<uint16_t>(s_.shapes.size()));
-  if (inserted) {
-    if (s_.shapes.size() >= UINT16_MAX) std::abort();  // far beyond any mesh's case count
-    StencilShape shape{wa, wb, static_cast<uint32_t>(s_.weights.size()),
-                       static_cast<uint32_t>(extras.size()), kind};
-    for (const Term& e : extras) s_.weights.push_back(e.weight);
-    s_.shapes.push_back(shape);
-  }
-  return it->second;
+  // The key in a reused buffer: most rows find an existing shape, without allocating.
+  key_.assign({static_cast<double>(kind), wa, wb});
+  for (const Term& e : extras) key_.push_back(e.weight);
+  auto it = index_.find(key_);
+  if (it != index_.end()) return it->second;
+  const auto id = static_cast<uint16_t>(s_.shapes.size());
+  index_.emplace(key_, id);
+  if (s_.shapes.size() >= UINT16_MAX) std::abort();  // far beyond any mesh's case count
+  StencilShape shape{wa, wb, static_cast<uint32_t>(s_.weights.size()),
+                     static_cast<uint32_t>(extras.size()), kind};
+  for (const Term& e : extras) s_.weights.push_back(e.weight);
+  s_.shapes.push_back(shape);
+  return id;
 }
 
 void StencilWriter::write(LevelStencils& out, uint32_t a, uint32_t b, const Rule& rule) {

@@ -105,6 +105,7 @@ class StencilWriter {
   uint16_t shape_of(StencilKind kind, double wa, double wb, const std::vector<Term>& extras);
   Stencils& s_;
   std::map<std::vector<double>, uint16_t> index_;
+  std::vector<double> key_;
   std::vector<Term> extras_;
 };
 
