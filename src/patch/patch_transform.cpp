@@ -216,11 +216,32 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
     if (patched) vertex_patch = vertex_patches(c, t.face_patch[j]);
     const LevelContext ctx{c, t.face_patch[j], vertex_patch};
     const std::vector<uint32_t>& edge_vertex = h.edge_vertex[j];
+    const uint32_t* const patch_of = t.face_patch[j].data();
+    // The usual row in one step: a regular edge whose 8-point rule the border rule keeps (every
+    // rule but a border's or a ghost's): what the general path below writes for it.
+    uint32_t ids[6];
+    auto fast_row = [&](uint32_t he, uint32_t v) {
+      if (!detail::regular_points(c, degree, he, ids)) return false;
+      if (patched) {
+        const uint32_t p = patch_of[he / 3];
+        if (patch_of[c.twin[he] / 3] != p) return false;  // a border edge
+        if (rule == BorderRule::kPB &&
+            (vertex_patch[c.source(he)] != p || vertex_patch[c.target(he)] != p))
+          return false;
+        if (rule == BorderRule::kPBSym)
+          for (uint32_t x : ids)
+            if (!ctx.available(x, p)) return false;
+        t.vertex_stream[v] = p;
+      }
+      detail::StencilWriter::write_regular(out, ids);
+      return true;
+    };
     uint32_t expected = out.first_odd;
     for (uint32_t he = 0; he < c.halfedge_count(); ++he) {
       if (edge_vertex[he] != expected) continue;
       const uint32_t v = expected++;
       writer.begin_row(out);
+      if (fast_row(he, v)) continue;
       if (!patched) {
         global_rule(he);
         writer.write(out, c.source(he), c.target(he), r);

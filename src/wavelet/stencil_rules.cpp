@@ -58,9 +58,24 @@ std::vector<double> zorin_weights(uint32_t k) {
 namespace {
 
 // 3/4 v + sum_j s_j v_j around v = source(h) (an interior vertex of the region), v_0 = target(h).
+// zorin_weights(k), computed once per valence (the same doubles): irregular rows repeat at every
+// level around the same extraordinary vertices.
+const std::vector<double>& cached_zorin_weights(uint32_t k) {
+  constexpr uint32_t kCached = 64;
+  static const auto table = [] {
+    std::vector<std::vector<double>> t(kCached);
+    for (uint32_t v = 1; v < kCached; ++v) t[v] = zorin_weights(v);
+    return t;
+  }();
+  if (k > 0 && k < kCached) return table[k];
+  thread_local std::vector<double> other;
+  other = zorin_weights(k);
+  return other;
+}
+
 void append_zorin(const RegionView& view, uint32_t h, double scale, std::vector<Term>& terms) {
   const uint32_t k = view.valence(h);
-  const std::vector<double> s = zorin_weights(k);
+  const std::vector<double>& s = cached_zorin_weights(k);
   terms.push_back({view.mesh().source(h), 0.75 * scale});
   uint32_t g = h;
   for (uint32_t j = 0; j < k; ++j) {

@@ -75,6 +75,29 @@ inline bool regular_edge(const Connectivity& c, const std::vector<uint8_t>& degr
          degree[c.target(he)] == kRegularDegree;
 }
 void regular_rule(const Connectivity& c, uint32_t he, Rule& out);
+// regular_rule's extras when regular_edge(c, degree, he) holds; false (nothing written) if not.
+inline bool regular_points(const Connectivity& c, const std::vector<uint8_t>& degree, uint32_t he,
+                           uint32_t extras[6]) {
+  static constexpr uint32_t kNext[3] = {1, 2, 0}, kPrev[3] = {2, 0, 1};
+  const Tri* tri = c.triangles.data();
+  const uint32_t* twin = c.twin.data();
+  const uint32_t f = he / 3, k = he % 3, tw = twin[he];
+  if (tw == kNoIndex || degree[tri[f][k]] != kRegularDegree ||
+      degree[tri[f][kNext[k]]] != kRegularDegree)
+    return false;
+  const uint32_t g = tw / 3, l = tw % 3;
+  auto far = [&](uint32_t e) {
+    const uint32_t t = twin[e];
+    return tri[t / 3][kPrev[t % 3]];
+  };
+  extras[0] = tri[f][kPrev[k]];
+  extras[1] = tri[g][kPrev[l]];
+  extras[2] = far(3 * f + kNext[k]);
+  extras[3] = far(3 * f + kPrev[k]);
+  extras[4] = far(3 * g + kNext[l]);
+  extras[5] = far(3 * g + kPrev[l]);
+  return true;
+}
 
 // The 8-point rule's vertices: c, d, far wings across (b, c), (c, a), (a, d), (d, b).
 // A far wing across a boundary edge of the mesh is kNoIndex.
@@ -88,6 +111,11 @@ class StencilWriter {
     out.row_start.push_back(static_cast<uint32_t>(out.extra_ids.size()));
   }
   void write(LevelStencils& out, uint32_t a, uint32_t b, const Rule& rule);
+  // write() of a kRegular rule with these extras.
+  static void write_regular(LevelStencils& out, const uint32_t extras[6]) {
+    out.extra_ids.insert(out.extra_ids.end(), extras, extras + 6);
+    out.row_shape.push_back(0);
+  }
   // Room for `rows` rows of the regular shape (6 ids), so a level fills without regrowing.
   static void reserve(LevelStencils& out, uint32_t rows) {
     reserve_fresh(out.row_start, size_t{rows} + 1);
