@@ -11,10 +11,11 @@
 // patch stencils). Draco: draco_encode of the finest SR mesh as a TriMesh (Edgebreaker, speed 0)
 // at 14 and 11 position bits; only draco_decode is timed.
 //
-// Items are SR vertices (so items/s = SR vertices per second). After the runs the binary prints
-// (medians when repeated) the mesh decoder's SR vertices/s, for the whole decode_mesh and for
-// its entropy decoding + synthesis alone (the target: at least 10 M per core), and both
-// against Draco's decoded vertices/s (target: at least 2).
+// Items are SR vertices (so items/s = SR vertices per CPU second). After the runs the binary
+// prints, from wall-clock medians (the decoder's phase timers are wall clock), the mesh
+// decoder's SR vertices/s for the whole decode_mesh and for its entropy decoding + synthesis
+// alone (the target: at least 10 M per core), and both against Draco's (target: at
+// least 2).
 //
 //   ./build/bench/bench_codec --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //   ./build/bench/bench_codec --benchmark_filter='Mesh|Draco' --benchmark_repetitions=5
@@ -291,12 +292,14 @@ class RatioReporter : public benchmark::ConsoleReporter {
           rates_[key].runs.push_back(value);
         }
       };
-      auto it = r.counters.find("items_per_second");
-      if (it != r.counters.end()) keep(name, it->second.value);
-      // Entropy decoding + synthesis as a rate: SR vertices over the median milliseconds.
-      auto ms = r.counters.find("ms_entropy_synthesis");
+      // Rates from wall-clock time, as the decoder's phase timers are: SR vertices over the
+      // (median) wall milliseconds of the whole call, and of entropy decoding + synthesis.
       auto vertices = r.counters.find("sr_vertices");
-      if (ms != r.counters.end() && vertices != r.counters.end() && ms->second.value > 0)
+      if (vertices == r.counters.end() || r.time_unit != benchmark::kMillisecond) continue;
+      const double wall_ms = r.GetAdjustedRealTime();
+      if (wall_ms > 0) keep(name, vertices->second.value / (1e-3 * wall_ms));
+      auto ms = r.counters.find("ms_entropy_synthesis");
+      if (ms != r.counters.end() && ms->second.value > 0)
         keep(name + "#entropy_synthesis", vertices->second.value / (1e-3 * ms->second.value));
     }
   }
@@ -305,7 +308,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
     const double decode = rate("BM_DecodeMesh");
     const double core = rate("BM_DecodeMesh#entropy_synthesis");
     if (decode > 0)
-      std::printf("decode_mesh, whole (parse + entropy + synthesis): %.2f M SR vertices/s\n",
+      std::printf("decode_mesh, whole (parse + entropy + synthesis): %.2f M SR vertices/s (wall)\n",
                   decode * 1e-6);
     if (core > 0)
       std::printf(
