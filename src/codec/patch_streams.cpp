@@ -12,6 +12,7 @@
 #endif
 
 #include "codec/bitplane_coder.h"
+#include "hierarchy/fresh_array.h"
 
 namespace srwave::codec {
 namespace {
@@ -36,9 +37,12 @@ void advise_huge_pages(std::vector<Vec3d>& v) {
 std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransform& t) {
   const uint32_t first = h.vertex_count[0], end = h.total_vertex_count();
   // Stream slot: 0 global, 1 border, 2 + p patch p.
-  auto slot_of = [&](uint32_t v) -> uint32_t {
-    const uint32_t s = t.vertex_stream[v];
-    return s == kGlobalStream ? 0 : s == kBorderStream ? 1 : 2 + s;
+  // Branch-free: s + 2 wraps the global (2^32 - 1) and border (2^32 - 2) streams to 1 and 0.
+  static_assert(kGlobalStream + 2 == 1 && kBorderStream + 2 == 0);
+  const uint32_t* const stream = t.vertex_stream.data();
+  auto slot_of = [stream](uint32_t v) -> uint32_t {
+    const uint32_t s = stream[v];
+    return (s + 2) ^ static_cast<uint32_t>(s >= kBorderStream);
   };
   std::vector<StreamLayout> slots(2 + size_t{t.patch_count});
   slots[0].id = kGlobalStream;
@@ -48,12 +52,15 @@ std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransf
   std::vector<uint32_t> fill(slots.size(), 0);
   for (uint32_t v = first; v < end; ++v) ++fill[slot_of(v)];
   for (size_t s = 0; s < slots.size(); ++s) {
+    srwave::detail::reserve_fresh(slots[s].vertices, fill[s]);
     slots[s].vertices.resize(fill[s]);
-    slots[s].tree.parent.assign(fill[s], kNoParent);
+    srwave::detail::assign_fresh(slots[s].tree.parent, fill[s], kNoParent);
+    srwave::detail::reserve_fresh(slots[s].tree.level, fill[s]);
     slots[s].tree.level.resize(fill[s]);
     fill[s] = 0;
   }
-  std::vector<uint32_t> local_index(end - first);
+  std::vector<uint32_t> local_index;
+  srwave::detail::assign_fresh(local_index, end - first, 0u);
   for (int j = 1; j <= h.levels(); ++j)
     for (uint32_t v = h.first_odd(j); v < h.vertex_count[j]; ++v) {
       StreamLayout& s = slots[slot_of(v)];

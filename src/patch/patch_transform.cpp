@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "hierarchy/fresh_array.h"
 #include "wavelet/stencil_rules.h"
 
 namespace srwave {
@@ -180,11 +181,12 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
   t.rule = rule;
   t.level = level;
   for (uint32_t p : face_patch) t.patch_count = std::max(t.patch_count, p + 1);
-  t.vertex_stream.assign(h.total_vertex_count(), kGlobalStream);
+  detail::assign_fresh(t.vertex_stream, h.total_vertex_count(), kGlobalStream);
   t.face_patch.resize(J + 1);
   t.face_patch[level].assign(face_patch.begin(), face_patch.end());
   for (int j = level; j < J; ++j) {
     std::vector<uint32_t>& fine = t.face_patch[j + 1];
+    detail::reserve_fresh(fine, t.face_patch[j].size() * 4);
     fine.resize(t.face_patch[j].size() * 4);
     for (size_t f = 0; f < t.face_patch[j].size(); ++f)
       std::fill_n(fine.begin() + 4 * f, 4, t.face_patch[j][f]);
@@ -198,19 +200,50 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
   Rule r;
   for_each_level(h, J - 1, [&](int j, const Connectivity& c) {
     LevelStencils& out = s.levels[j];
+    detail::StencilWriter::reserve(out, out.odd_count);
     const RegionView global(c, Region{});
+    const std::vector<uint8_t> degree = detail::vertex_degrees(c);
+    // butterfly_rule on the whole mesh, with the regular case (nearly every edge) taken from
+    // the per-vertex degrees instead of fan walks: the same rule.
+    auto global_rule = [&](uint32_t he) {
+      if (detail::regular_edge(c, degree, he))
+        detail::regular_rule(c, he, r);
+      else
+        detail::butterfly_rule(global, he, r);
+    };
     const bool patched = j >= level;
     std::vector<uint32_t> vertex_patch;
     if (patched) vertex_patch = vertex_patches(c, t.face_patch[j]);
     const LevelContext ctx{c, t.face_patch[j], vertex_patch};
     const std::vector<uint32_t>& edge_vertex = h.edge_vertex[j];
+    const uint32_t* const patch_of = t.face_patch[j].data();
+    // The usual row in one step: a regular edge whose 8-point rule the border rule keeps (every
+    // rule but a border's or a ghost's): what the general path below writes for it.
+    uint32_t ids[6];
+    auto fast_row = [&](uint32_t he, uint32_t v) {
+      if (!detail::regular_points(c, degree, he, ids)) return false;
+      if (patched) {
+        const uint32_t p = patch_of[he / 3];
+        if (patch_of[c.twin[he] / 3] != p) return false;  // a border edge
+        if (rule == BorderRule::kPB &&
+            (vertex_patch[c.source(he)] != p || vertex_patch[c.target(he)] != p))
+          return false;
+        if (rule == BorderRule::kPBSym)
+          for (uint32_t x : ids)
+            if (!ctx.available(x, p)) return false;
+        t.vertex_stream[v] = p;
+      }
+      detail::StencilWriter::write_regular(out, ids);
+      return true;
+    };
     uint32_t expected = out.first_odd;
     for (uint32_t he = 0; he < c.halfedge_count(); ++he) {
       if (edge_vertex[he] != expected) continue;
       const uint32_t v = expected++;
       writer.begin_row(out);
+      if (fast_row(he, v)) continue;
       if (!patched) {
-        detail::butterfly_rule(global, he, r);
+        global_rule(he);
         writer.write(out, c.source(he), c.target(he), r);
         continue;
       }
@@ -218,14 +251,18 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
       const bool border = q != kNoIndex && q != p;
       t.vertex_stream[v] = border ? kBorderStream : p;
       if (rule == BorderRule::kNoPB) {
-        detail::butterfly_rule(global, he, r);
+        global_rule(he);
       } else if (border) {
         border_rule(ctx, he, p, q, r);
       } else if (rule == BorderRule::kPB || q == kNoIndex) {
-        // PB everywhere, and PB-SYM on the mesh boundary: the patch as an open surface.
-        detail::butterfly_rule(RegionView(c, Region{t.face_patch[j].data(), p}), he, r);
+        // PB everywhere, and PB-SYM on the mesh boundary: the patch as an open surface. When
+        // every face around both ends is in the patch, the region is the whole mesh there.
+        if (vertex_patch[c.source(he)] == p && vertex_patch[c.target(he)] == p)
+          global_rule(he);
+        else
+          detail::butterfly_rule(RegionView(c, Region{t.face_patch[j].data(), p}), he, r);
       } else {
-        detail::butterfly_rule(global, he, r);
+        global_rule(he);
         if (!rule_available(ctx, r, p)) ghost_rule(ctx, he, p, r);
       }
       writer.write(out, c.source(he), c.target(he), r);

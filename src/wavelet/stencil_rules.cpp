@@ -58,9 +58,24 @@ std::vector<double> zorin_weights(uint32_t k) {
 namespace {
 
 // 3/4 v + sum_j s_j v_j around v = source(h) (an interior vertex of the region), v_0 = target(h).
+// zorin_weights(k), computed once per valence (the same doubles): irregular rows repeat at every
+// level around the same extraordinary vertices.
+const std::vector<double>& cached_zorin_weights(uint32_t k) {
+  constexpr uint32_t kCached = 64;
+  static const auto table = [] {
+    std::vector<std::vector<double>> t(kCached);
+    for (uint32_t v = 1; v < kCached; ++v) t[v] = zorin_weights(v);
+    return t;
+  }();
+  if (k > 0 && k < kCached) return table[k];
+  thread_local std::vector<double> other;
+  other = zorin_weights(k);
+  return other;
+}
+
 void append_zorin(const RegionView& view, uint32_t h, double scale, std::vector<Term>& terms) {
   const uint32_t k = view.valence(h);
-  const std::vector<double> s = zorin_weights(k);
+  const std::vector<double>& s = cached_zorin_weights(k);
   terms.push_back({view.mesh().source(h), 0.75 * scale});
   uint32_t g = h;
   for (uint32_t j = 0; j < k; ++j) {
@@ -106,6 +121,42 @@ void butterfly_points(const Connectivity& c, uint32_t he, uint32_t points[6]) {
   points[3] = far(prev_halfedge(he));
   points[4] = tw == kNoIndex ? kNoIndex : far(next_halfedge(tw));
   points[5] = tw == kNoIndex ? kNoIndex : far(prev_halfedge(tw));
+}
+
+std::vector<uint8_t> vertex_degrees(const Connectivity& c) {
+  // Low 7 bits: faces around the vertex (saturating); bit 7: an outgoing boundary halfedge. In
+  // a manifold mesh a vertex has one fan, so this is what valence() and interior() walk to.
+  std::vector<uint8_t> degree(c.vertex_count, 0);
+  const uint32_t nf = static_cast<uint32_t>(c.triangles.size());
+  for (uint32_t f = 0; f < nf; ++f)
+    for (uint32_t k = 0; k < 3; ++k) {
+      uint8_t& d = degree[c.triangles[f][k]];
+      if ((d & 0x7F) != 0x7F) ++d;
+      if (c.twin[3 * f + k] == kNoIndex) d |= 0x80;
+    }
+  return degree;
+}
+
+void regular_rule(const Connectivity& c, uint32_t he, Rule& out) {
+  // butterfly_points for an edge whose four wings exist, with each face's corner arithmetic
+  // done once: halfedge 3 f + k of face f, the vertex opposite it is corner (k + 2) % 3.
+  static constexpr uint32_t kNext[3] = {1, 2, 0}, kPrev[3] = {2, 0, 1};
+  const Tri* tri = c.triangles.data();
+  const uint32_t* twin = c.twin.data();
+  const uint32_t f = he / 3, k = he % 3;
+  const uint32_t tw = twin[he], g = tw / 3, l = tw % 3;
+  auto far = [&](uint32_t e) {
+    const uint32_t t = twin[e];
+    return tri[t / 3][kPrev[t % 3]];
+  };
+  out.kind = StencilKind::kRegular;
+  out.terms.clear();
+  out.extras[0] = tri[f][kPrev[k]];
+  out.extras[1] = tri[g][kPrev[l]];
+  out.extras[2] = far(3 * f + kNext[k]);
+  out.extras[3] = far(3 * f + kPrev[k]);
+  out.extras[4] = far(3 * g + kNext[l]);
+  out.extras[5] = far(3 * g + kPrev[l]);
 }
 
 void butterfly_rule(const RegionView& view, uint32_t he, Rule& out) {
@@ -164,17 +215,19 @@ StencilWriter::StencilWriter(Stencils& s) : s_(s) {
 
 uint16_t StencilWriter::shape_of(StencilKind kind, double wa, double wb,
                                  const std::vector<Term>& extras) {
-  std::vector<double> key = {static_cast<double>(kind), wa, wb};
-  for (const Term& e : extras) key.push_back(e.weight);
-  auto [it, inserted] = index_.emplace(std::move(key), static_cast<uint16_t>(s_.shapes.size()));
-  if (inserted) {
-    if (s_.shapes.size() >= UINT16_MAX) std::abort();  // far beyond any mesh's case count
-    StencilShape shape{wa, wb, static_cast<uint32_t>(s_.weights.size()),
-                       static_cast<uint32_t>(extras.size()), kind};
-    for (const Term& e : extras) s_.weights.push_back(e.weight);
-    s_.shapes.push_back(shape);
-  }
-  return it->second;
+  // The key in a reused buffer: most rows find an existing shape, without allocating.
+  key_.assign({static_cast<double>(kind), wa, wb});
+  for (const Term& e : extras) key_.push_back(e.weight);
+  auto it = index_.find(key_);
+  if (it != index_.end()) return it->second;
+  const auto id = static_cast<uint16_t>(s_.shapes.size());
+  index_.emplace(key_, id);
+  if (s_.shapes.size() >= UINT16_MAX) std::abort();  // far beyond any mesh's case count
+  StencilShape shape{wa, wb, static_cast<uint32_t>(s_.weights.size()),
+                     static_cast<uint32_t>(extras.size()), kind};
+  for (const Term& e : extras) s_.weights.push_back(e.weight);
+  s_.shapes.push_back(shape);
+  return id;
 }
 
 void StencilWriter::write(LevelStencils& out, uint32_t a, uint32_t b, const Rule& rule) {

@@ -6,6 +6,7 @@
 #include <map>
 #include <vector>
 
+#include "hierarchy/fresh_array.h"
 #include "srwave/topology.h"
 #include "srwave/wavelet.h"
 
@@ -62,6 +63,42 @@ std::vector<double> zorin_weights(uint32_t k);
 // to the region's surface.
 void butterfly_rule(const RegionView& view, uint32_t he, Rule& out);
 
+// Per vertex of a level: kRegularDegree when it is interior with six neighbours (the ends of a
+// regular Butterfly edge), computed for all vertices in one pass over the faces instead of two
+// fan walks per edge.
+inline constexpr uint8_t kRegularDegree = 6;
+std::vector<uint8_t> vertex_degrees(const Connectivity& c);
+// A regular edge of the whole mesh: butterfly_rule on the global view gives kRegular with
+// butterfly_points, which `regular_rule` writes directly.
+inline bool regular_edge(const Connectivity& c, const std::vector<uint8_t>& degree, uint32_t he) {
+  return c.twin[he] != kNoIndex && degree[c.source(he)] == kRegularDegree &&
+         degree[c.target(he)] == kRegularDegree;
+}
+void regular_rule(const Connectivity& c, uint32_t he, Rule& out);
+// regular_rule's extras when regular_edge(c, degree, he) holds; false (nothing written) if not.
+inline bool regular_points(const Connectivity& c, const std::vector<uint8_t>& degree, uint32_t he,
+                           uint32_t extras[6]) {
+  static constexpr uint32_t kNext[3] = {1, 2, 0}, kPrev[3] = {2, 0, 1};
+  const Tri* tri = c.triangles.data();
+  const uint32_t* twin = c.twin.data();
+  const uint32_t f = he / 3, k = he % 3, tw = twin[he];
+  if (tw == kNoIndex || degree[tri[f][k]] != kRegularDegree ||
+      degree[tri[f][kNext[k]]] != kRegularDegree)
+    return false;
+  const uint32_t g = tw / 3, l = tw % 3;
+  auto far = [&](uint32_t e) {
+    const uint32_t t = twin[e];
+    return tri[t / 3][kPrev[t % 3]];
+  };
+  extras[0] = tri[f][kPrev[k]];
+  extras[1] = tri[g][kPrev[l]];
+  extras[2] = far(3 * f + kNext[k]);
+  extras[3] = far(3 * f + kPrev[k]);
+  extras[4] = far(3 * g + kNext[l]);
+  extras[5] = far(3 * g + kPrev[l]);
+  return true;
+}
+
 // The 8-point rule's vertices: c, d, far wings across (b, c), (c, a), (a, d), (d, b).
 // A far wing across a boundary edge of the mesh is kNoIndex.
 void butterfly_points(const Connectivity& c, uint32_t he, uint32_t points[6]);
@@ -74,15 +111,29 @@ class StencilWriter {
     out.row_start.push_back(static_cast<uint32_t>(out.extra_ids.size()));
   }
   void write(LevelStencils& out, uint32_t a, uint32_t b, const Rule& rule);
+  // write() of a kRegular rule with these extras.
+  static void write_regular(LevelStencils& out, const uint32_t extras[6]) {
+    out.extra_ids.insert(out.extra_ids.end(), extras, extras + 6);
+    out.row_shape.push_back(0);
+  }
+  // Room for `rows` rows of the regular shape (6 ids), so a level fills without regrowing.
+  static void reserve(LevelStencils& out, uint32_t rows) {
+    reserve_fresh(out.row_start, size_t{rows} + 1);
+    reserve_fresh(out.row_shape, rows);
+    reserve_fresh(out.extra_ids, size_t{rows} * 6 + 64);
+  }
   static void end_level(LevelStencils& out) {
     out.row_start.push_back(static_cast<uint32_t>(out.extra_ids.size()));
-    out.extra_ids.shrink_to_fit();
+    // Shrinking copies the whole array: only worth it when much of it is unused.
+    if (out.extra_ids.capacity() - out.extra_ids.size() > out.extra_ids.size() / 8)
+      out.extra_ids.shrink_to_fit();
   }
 
  private:
   uint16_t shape_of(StencilKind kind, double wa, double wb, const std::vector<Term>& extras);
   Stencils& s_;
   std::map<std::vector<double>, uint16_t> index_;
+  std::vector<double> key_;
   std::vector<Term> extras_;
 };
 
