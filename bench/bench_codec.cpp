@@ -175,15 +175,24 @@ void set_mesh_counters(benchmark::State& state, const MeshFixture& f) {
   state.counters["psnr"] = f.psnr;
 }
 
-// Arg: base_position_bits. 0, the default: under a budget the encoder tries 10, 12 and 14 bits
-// for the base mesh and keeps the best file (three encodings); 12: one encoding.
+// Arg: base_position_bits. 0, the default: the encoder picks the base mesh's bits itself (one
+// encoding when its first guess is the choice, else the coefficients are coded once more);
+// 12: fixed, one encoding.
 void BM_EncodeMesh(benchmark::State& state) {
   const bench::BenchMesh& mesh = sr_mesh();
   MeshFixture f = mesh_fixture();
   EncodeOptions o = mesh_encode_options();
   o.base_position_bits = static_cast<int>(state.range(0));
+  EncodedMesh::Seconds sum;
   for (auto _ : state) {
     auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
+    if (e) {
+      sum.base += e->seconds.base;
+      sum.segment += e->seconds.segment;
+      sum.analyze += e->seconds.analyze;
+      sum.entropy += e->seconds.entropy;
+      sum.allocate += e->seconds.allocate;
+    }
     if (!e || (o.base_position_bits == 0 && e->file != f.file)) {
       state.SkipWithError("encode failed or not deterministic");
       break;
@@ -196,6 +205,13 @@ void BM_EncodeMesh(benchmark::State& state) {
     benchmark::DoNotOptimize(f.file.data());
   }
   set_mesh_counters(state, f);
+  // Where the time goes (wall milliseconds per encode_mesh call).
+  const auto per_encode = benchmark::Counter::kAvgIterations;
+  state.counters["ms_base"] = benchmark::Counter(1e3 * sum.base, per_encode);
+  state.counters["ms_segment"] = benchmark::Counter(1e3 * sum.segment, per_encode);
+  state.counters["ms_analyze"] = benchmark::Counter(1e3 * sum.analyze, per_encode);
+  state.counters["ms_entropy"] = benchmark::Counter(1e3 * sum.entropy, per_encode);
+  state.counters["ms_allocate"] = benchmark::Counter(1e3 * sum.allocate, per_encode);
 }
 BENCHMARK(BM_EncodeMesh)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
 
@@ -294,8 +310,12 @@ class RatioReporter : public benchmark::ConsoleReporter {
     const double decode = rate("BM_DecodeMesh");
     if (decode > 0)
       std::printf("decode_mesh: %.2f M SR vertices/s (target >= 10)\n", decode * 1e-6);
-    const double encode = rate("BM_EncodeMesh");
-    if (encode > 0) std::printf("encode_mesh: %.2f M SR vertices/s (target >= 2)\n", encode * 1e-6);
+    for (const char* variant : {"BM_EncodeMesh/0", "BM_EncodeMesh/12"}) {
+      const double encode = rate(variant);
+      if (encode > 0)
+        std::printf("encode_mesh (%s): %.2f M SR vertices/s (target >= 2)\n", variant,
+                    encode * 1e-6);
+    }
     for (const char* peer : {"BM_DracoDecode/14", "BM_DracoDecode/11"}) {
       const double draco = rate(peer);
       if (draco > 0 && decode > 0)

@@ -145,8 +145,8 @@ void add_encode_command(CLI::App& app, CommandList& commands) {
       ->capture_default_str()
       ->check(CLI::Range(4, 24));
   sub->add_option("--base-bits", a->base_bits,
-                  "Draco quantisation bits of the base mesh [default: 12 without a budget, else "
-                  "the best of 10, 12, 14]")
+                  "Draco quantisation bits of the base mesh [default: automatic, 10 to 16 by the "
+                  "rate allocation]")
       ->check(CLI::Range(4, 24));
   sub->add_option("--layers", a->layers, "quality layers [default: from the coded size]")
       ->check(CLI::Range(1, 64));

@@ -189,6 +189,17 @@ using namespace codec;
 Result<EncodedCoefficients> encode_coefficients(const CoefficientTree& tree,
                                                 std::span<const Vec3d> coefficients,
                                                 const QuantizerOptions& quantizer) {
+  return codec::encode_coefficients_prefix(tree, coefficients, quantizer, UINT64_MAX);
+}
+
+}  // namespace srwave
+
+namespace srwave::codec {
+
+Result<EncodedCoefficients> encode_coefficients_prefix(const CoefficientTree& tree,
+                                                       std::span<const Vec3d> coefficients,
+                                                       const QuantizerOptions& quantizer,
+                                                       uint64_t max_bytes) {
   SRWAVE_TRY(check_quantizer(quantizer));
   auto layout = make_layout(tree);
   if (!layout) return layout.error();
@@ -246,9 +257,12 @@ Result<EncodedCoefficients> encode_coefficients(const CoefficientTree& tree,
   auto contexts = std::make_unique<Contexts>();
   const PassContext x{tree, *layout, out.level_planes, state, *contexts};
   uint32_t stop = 0;
-  for (int p = out.planes - 1; p >= 0; --p) {
+  // Passes whose start lies past max_bytes can never be used: stop at the first pass boundary
+  // beyond it (the flushed prefix decodes like any prefix of the whole stream).
+  for (int p = out.planes - 1; p >= 0 && io.coder.prefix_bytes_bound() < max_bytes; --p) {
     significance_pass(io, x, p, stop);
     record(p, PassKind::kSignificance);
+    if (io.coder.prefix_bytes_bound() >= max_bytes) break;
     refinement_pass(io, x, p, stop);
     record(p, PassKind::kRefinement);
   }
@@ -257,6 +271,10 @@ Result<EncodedCoefficients> encode_coefficients(const CoefficientTree& tree,
     t.bytes = std::min<uint64_t>(t.bytes, out.bytes.size());
   return out;
 }
+
+}  // namespace srwave::codec
+
+namespace srwave {
 
 Result<DecodedCoefficients> decode_coefficients(const CoefficientTree& tree,
                                                 std::span<const uint8_t> bytes,

@@ -217,4 +217,11 @@ Result<StreamStatus> decode_coefficients_into(const CoefficientTree& tree,
                                               std::span<const uint32_t> slot, std::span<Vec3d> out,
                                               PlaneState& state);
 
+// encode_coefficients, stopping at the first pass boundary at or beyond `max_bytes` (the
+// encoder of a file of that budget needs no more). UINT64_MAX: the whole stream.
+Result<EncodedCoefficients> encode_coefficients_prefix(const CoefficientTree& tree,
+                                                       std::span<const Vec3d> coefficients,
+                                                       const QuantizerOptions& quantizer,
+                                                       uint64_t max_bytes);
+
 }  // namespace srwave::codec

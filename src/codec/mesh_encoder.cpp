@@ -14,6 +14,7 @@
 #include "codec/patch_streams.h"
 #include "codec/rate_allocation.h"
 #include "srwave/container.h"
+#include "srwave/draco_mesh.h"
 #include "srwave/format.h"
 #include "srwave/mesh_codec.h"
 
@@ -28,8 +29,10 @@ double seconds_since(Clock::time_point t) {
 }
 
 constexpr uint64_t kContainerFixed = format::kContainerHeaderBytes + 4;  // header + index CRC
-constexpr int kDefaultBasePositionBits = 12;
-constexpr int kBasePositionBitsCandidates[] = {10, 12, 14};
+// Automatic base precision: the first encoding uses a guess, then the Lagrangian choice among
+// the candidates (base_bits_cost) may ask for one more encoding of the coefficients.
+constexpr int kBasePositionBitsCandidates[] = {10, 12, 14, 16};
+constexpr int kGuessBudgeted = 14, kGuessFull = 16;
 constexpr uint64_t kChunkIndex = 10;  // a typical index entry (the fit loop corrects it)
 
 struct CodedStream {
@@ -72,7 +75,7 @@ Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const En
     if (!is_finite(p)) return make_error(ErrorCode::kInvalidMesh, "non-finite vertex position");
   if (o.quantization_bits < 4 || o.quantization_bits > 24)
     return make_error(ErrorCode::kInvalidArgument, "quantisation bits must be in [4, 24]");
-  if (o.base_position_bits < 4 || o.base_position_bits > 24)
+  if (o.base_position_bits != 0 && (o.base_position_bits < 4 || o.base_position_bits > 24))
     return make_error(ErrorCode::kInvalidArgument, "base position bits must be 0 or in [4, 24]");
   if (o.max_bytes && o.target_psnr > 0)
     return make_error(ErrorCode::kInvalidArgument, "give a byte budget or a PSNR target, not both");
@@ -100,9 +103,16 @@ class Encoder {
   Result<EncodedMesh> run();
 
  private:
-  Status prepare();
+  Status prepare_base(int bits);
+  Status prepare_patches();
+  void prepare_coefficients();
   void closed_loop();
-  Status entropy_code();
+  Status entropy_code(uint64_t max_bytes);
+  void write_fixed_chunks();
+  Status encode_coefficient_streams(int bits, uint64_t max_bytes);
+  uint64_t fixed_bytes() const;
+  int choose_base_bits(uint64_t budget) const;
+  Result<uint64_t> psnr_budget(EncodedMesh* out);
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out);
   std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep) const;
 
@@ -124,27 +134,36 @@ class Encoder {
   EncodedMesh::Seconds seconds_;
 };
 
-Status Encoder::prepare() {
-  const int levels = input_h_.levels();
+// Codes the base mesh; a new base that Draco orders like the previous one keeps the hierarchy
+// and everything built on it (only the coefficients depend on the quantised positions).
+Status Encoder::prepare_base(int bits) {
   auto t = Clock::now();
-  auto base = encode_base_mesh(input_h_, input_positions_, o_.base_position_bits);
+  auto base = encode_base_mesh(input_h_, input_positions_, bits);
   if (!base) return base.error();
+  const bool same_order = !target_.empty() &&
+                          base->hierarchy.base_triangles == base_.hierarchy.base_triangles &&
+                          base->source_vertex == base_.source_vertex;
   base_ = std::move(base.value());
-  const SrHierarchy& h = base_.hierarchy;
-  target_.resize(h.total_vertex_count());
-  for (uint32_t v = 0; v < target_.size(); ++v)
-    target_[v] = input_positions_[base_.source_vertex[v]];
-  diagonal_ = bounding_box(target_).diagonal();
-  if (!(diagonal_ > 0)) return make_error(ErrorCode::kInvalidMesh, "the mesh has no extent");
-  seconds_.base = seconds_since(t);
+  if (!same_order) {
+    const SrHierarchy& h = base_.hierarchy;
+    target_.resize(h.total_vertex_count());
+    for (uint32_t v = 0; v < target_.size(); ++v)
+      target_[v] = input_positions_[base_.source_vertex[v]];
+    diagonal_ = bounding_box(target_).diagonal();
+    if (!(diagonal_ > 0)) return make_error(ErrorCode::kInvalidMesh, "the mesh has no extent");
+    layouts_.clear();  // prepare_patches again
+  }
+  seconds_.base += seconds_since(t);
+  return Ok{};
+}
 
-  // The coefficients are computed against the quantised base: the base error stays on the base
-  // vertices instead of spreading through every level.
-  t = Clock::now();
-  std::vector<Vec3d> coded = target_;
-  std::copy(base_.base_positions.begin(), base_.base_positions.end(), coded.begin());
+Status Encoder::prepare_patches() {
+  const SrHierarchy& h = base_.hierarchy;
+  const int levels = h.levels();
+  auto t = Clock::now();
+  std::vector<Vec3d> global_detail = target_;
+  std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
   const Stencils global = build_stencils(h, Predictor::kButterfly);
-  std::vector<Vec3d> global_detail = coded;
   analyze(h, global, global_detail, {.threads = o_.threads});
   SegmentOptions so = o_.segment;
   if (so.level < 0) so.level = std::max(levels - 3, 0);
@@ -165,17 +184,26 @@ Status Encoder::prepare() {
       build_patch_transform(h, segmentation_.level, segmentation_.face_patch, o_.border);
   if (!transform) return transform.error();
   transform_ = std::move(transform.value());
-  seconds_.segment = seconds_since(t);
+  layouts_ = stream_layouts(h, transform_);
+  seconds_.segment += seconds_since(t);
+  return Ok{};
+}
 
-  t = Clock::now();
-  detail_ = std::move(coded);
+// The coefficients are computed against the quantised base: the base error stays on the base
+// vertices instead of spreading through every level.
+void Encoder::prepare_coefficients() {
+  const SrHierarchy& h = base_.hierarchy;
+  const int levels = h.levels();
+  const auto t = Clock::now();
+  detail_ = target_;
+  std::copy(base_.base_positions.begin(), base_.base_positions.end(), detail_.begin());
   analyze(h, transform_.stencils, detail_, {.threads = o_.threads});
+  weights_.clear();
   for (int j = 1; j <= levels; ++j)
     weights_.push_back(static_cast<float>(std::sqrt(butterfly_synthesis_gain(levels - j))));
   step_ = diagonal_ / std::ldexp(1.0, o_.quantization_bits);
   closed_loop();
-  seconds_.analyze = seconds_since(t);
-  return Ok{};
+  seconds_.analyze += seconds_since(t);
 }
 
 // Frames from the full-rate reconstruction, level by level: what the decoder of the whole
@@ -205,16 +233,15 @@ void Encoder::closed_loop() {
                      {.threads = o_.threads});
 }
 
-Status Encoder::entropy_code() {
+Status Encoder::entropy_code(uint64_t max_bytes) {
   auto t = Clock::now();
-  layouts_ = stream_layouts(base_.hierarchy, transform_);
-  streams_.resize(layouts_.size());
+  streams_.assign(layouts_.size(), {});
   std::vector<std::optional<Error>> errors(layouts_.size());
   tbb::parallel_for(size_t{0}, layouts_.size(), [&](size_t s) {
     const StreamLayout& layout = layouts_[s];
     std::vector<Vec3d> coefficients(layout.vertices.size());
     for (size_t k = 0; k < coefficients.size(); ++k) coefficients[k] = local_[layout.vertices[k]];
-    auto encoded = encode_coefficients(layout.tree, coefficients, {step_, 0.0});
+    auto encoded = encode_coefficients_prefix(layout.tree, coefficients, {step_, 0.0}, max_bytes);
     if (!encoded) {
       errors[s] = encoded.error();
       return;
@@ -228,7 +255,7 @@ Status Encoder::entropy_code() {
       return make_error(e->code, e->code == ErrorCode::kLimit
                                      ? e->message + " (lower --quantization-bits)"
                                      : e->message);
-  seconds_.entropy = seconds_since(t);
+  seconds_.entropy += seconds_since(t);
   return Ok{};
 }
 
@@ -245,11 +272,14 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) c
 
 // Cuts the streams for `budget` bytes of file (UINT64_MAX: all), lays them out in layers and
 // writes the container. Fills `out`'s figures when given.
+uint64_t Encoder::fixed_bytes() const {
+  return kContainerFixed + 3 * kChunkIndex + header_.size() + base_.bytes.size() +
+         segmentation_bytes_.size() + (o_.rd_table ? kChunkIndex + 2 * streams_.size() : 0);
+}
+
 Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
   const bool table = o_.rd_table;
-  const uint64_t fixed = kContainerFixed + 3 * kChunkIndex + header_.size() + base_.bytes.size() +
-                         segmentation_bytes_.size() +
-                         (table ? kChunkIndex + 2 * streams_.size() : 0);
+  const uint64_t fixed = fixed_bytes();
   const uint64_t per_part = kChunkIndex + (table ? 2 : 0);
   if (budget != UINT64_MAX && budget < fixed + per_part)
     return make_error(ErrorCode::kInvalidArgument,
@@ -338,13 +368,59 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
   }
 }
 
-Result<EncodedMesh> Encoder::run() {
-  const auto start = Clock::now();
-  SRWAVE_TRY(validate(input_h_, input_positions_, o_));
-  SRWAVE_TRY(prepare());
-  SRWAVE_TRY(entropy_code());
-  const SrHierarchy& h = base_.hierarchy;
+// The base precision, chosen by the allocation's own criterion: a candidate costs its Draco
+// bytes at the slope (distortion per byte) where the allocation cuts the streams, and leaves
+// the squared error of Draco's grid on the base vertices. Coded details absorb that error;
+// truncated ones let it spread with the synthesis gain of all levels, so it is weighted between
+// 1 (full rate) and that gain by the share of the detail energy the cut leaves.
+int Encoder::choose_base_bits(uint64_t budget) const {
+  std::vector<RdCurve> curves;
+  for (const CodedStream& s : streams_) curves.push_back(s.curve);
+  const uint64_t fixed = fixed_bytes() + streams_.size() * (kChunkIndex + 2);
+  const uint64_t coefficients =
+      budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
+  const Allocation a = allocate(curves, coefficients);
+  // Everything coded: the error stays on the base vertices. Else the fine details near a base
+  // vertex, which would absorb its error, are mostly cut (their coded precision is coarser than
+  // that error): it spreads with the synthesis gain of every level, and the coded coarse details
+  // spend bytes on it, about as much again (the factor 2, measured: on fandisk at 4, 8 and 16
+  // and elephant at 16, 32 and 64 bits per input vertex this picks the best of 10..16 bits).
+  bool everything = true;
+  for (uint32_t s = 0; s < curves.size(); ++s)
+    everything = everything && a.stream_bytes(curves, s) >= curves[s].bytes.back();
+  const double gain = everything ? 1.0 : 2 * butterfly_synthesis_gain(input_h_.levels());
+  const double slope = a.taken.empty() ? INFINITY : a.taken.back().slope;
 
+  TriMesh base;
+  base.positions.assign(input_positions_.begin(),
+                        input_positions_.begin() + input_h_.base_vertex_count());
+  base.triangles = input_h_.base_triangles;
+  const BoundingBox box = bounding_box(base.positions);
+  const Vec3d extent = box.max - box.min;
+  const double range = std::max({extent.x, extent.y, extent.z, 1e-300});
+  int best = base_.position_bits;
+  double best_cost = INFINITY;
+  for (int bits : kBasePositionBitsCandidates) {
+    auto bytes = draco_encode(base, {.position_bits = bits});
+    if (!bytes) continue;
+    // Draco rounds to a grid of step range / (2^bits - 1) from the box's corner.
+    const double step = range / static_cast<double>((uint64_t{1} << bits) - 1);
+    double error = 0;
+    for (const Vec3d& p : base.positions)
+      for (int c = 0; c < 3; ++c) {
+        const double x = p[c] - box.min[c];
+        const double e = x - std::round(x / step) * step;
+        error += e * e;
+      }
+    const double cost =
+        std::isfinite(slope) ? gain * error + slope * double(bytes->size()) : double(bytes->size());
+    if (cost < best_cost) best_cost = cost, best = bits;
+  }
+  return best;
+}
+
+void Encoder::write_fixed_chunks() {
+  const SrHierarchy& h = base_.hierarchy;
   CodecHeader header;
   header.levels = h.levels();
   header.border = o_.border;
@@ -361,39 +437,76 @@ Result<EncodedMesh> Encoder::run() {
   segmentation_bytes_ = write_segmentation({segmentation_.patch_count(), segmentation_.clusters,
                                             segmentation_.patch_cluster, segmentation_.face_patch},
                                            header.base_faces);
+}
+
+// Everything that depends on the quantised base: coefficients, streams, fixed chunks.
+Status Encoder::encode_coefficient_streams(int bits, uint64_t max_bytes) {
+  SRWAVE_TRY(prepare_base(bits));
+  if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
+  prepare_coefficients();
+  SRWAVE_TRY(entropy_code(max_bytes));
+  write_fixed_chunks();
+  return Ok{};
+}
+
+// Smallest budget whose reconstruction reaches the target PSNR: bisection on the measured PSNR,
+// which grows with the budget up to the noise of single refinement bits.
+Result<uint64_t> Encoder::psnr_budget(EncodedMesh* out) {
+  auto full = assemble(UINT64_MAX, out);
+  if (!full) return full.error();
+  const double best = psnr_of(out->reconstruction, target_, diagonal_);
+  if (best < o_.target_psnr)
+    return make_error(ErrorCode::kInvalidArgument,
+                      fmt::format("a PSNR of {:.2f} dB is above the {:.2f} dB the quantisation "
+                                  "floor allows (raise --quantization-bits)",
+                                  o_.target_psnr, best));
+  uint64_t lo = 0, hi = full->size();
+  while (hi - lo > std::max<uint64_t>(16, hi / 256)) {
+    const uint64_t mid = lo + (hi - lo) / 2;
+    auto trial = assemble(mid, out);
+    if (trial && psnr_of(out->reconstruction, target_, diagonal_) >= o_.target_psnr)
+      hi = mid;
+    else
+      lo = mid;
+  }
+  return hi;
+}
+
+Result<EncodedMesh> Encoder::run() {
+  const auto start = Clock::now();
+  SRWAVE_TRY(validate(input_h_, input_positions_, o_));
+  const bool automatic = o_.base_position_bits == 0;
+  // Streams past the file's budget are never used (a PSNR target needs them whole).
+  const uint64_t stream_limit = o_.max_bytes ? o_.max_bytes : UINT64_MAX;
+  const int guess = !automatic ? o_.base_position_bits
+                               : (o_.max_bytes || o_.target_psnr > 0 ? kGuessBudgeted : kGuessFull);
+  SRWAVE_TRY(encode_coefficient_streams(guess, stream_limit));
 
   const auto t = Clock::now();
   EncodedMesh out;
   uint64_t budget = o_.max_bytes ? o_.max_bytes : UINT64_MAX;
-  if (o_.target_psnr > 0) {
-    // Bisection on the budget with the reconstruction's measured PSNR: PSNR grows with the
-    // budget up to the noise of single refinement bits.
-    auto full = assemble(UINT64_MAX, &out);
-    if (!full) return full.error();
-    const double best = psnr_of(out.reconstruction, target_, diagonal_);
-    if (best < o_.target_psnr)
-      return make_error(ErrorCode::kInvalidArgument,
-                        fmt::format("a PSNR of {:.2f} dB is above the {:.2f} dB the quantisation "
-                                    "floor allows (raise --quantization-bits)",
-                                    o_.target_psnr, best));
-    uint64_t lo = 0, hi = full->size();
-    while (hi - lo > std::max<uint64_t>(16, hi / 256)) {
-      const uint64_t mid = lo + (hi - lo) / 2;
-      auto trial = assemble(mid, &out);
-      if (trial && psnr_of(out.reconstruction, target_, diagonal_) >= o_.target_psnr)
-        hi = mid;
-      else
-        lo = mid;
+  auto find_budget = [&]() -> Status {
+    if (o_.target_psnr <= 0) return Ok{};
+    auto b = psnr_budget(&out);
+    if (!b) return b.error();
+    budget = *b;
+    return Ok{};
+  };
+  SRWAVE_TRY(find_budget());
+  if (automatic) {
+    const int bits = choose_base_bits(budget);
+    if (bits != base_.position_bits) {
+      SRWAVE_TRY(encode_coefficient_streams(bits, stream_limit));
+      SRWAVE_TRY(find_budget());
     }
-    budget = hi;
   }
   auto file = assemble(budget, &out);
   if (!file) return file.error();
   seconds_.allocate = seconds_since(t);
   out.file = std::move(file.value());
-  out.hierarchy = h;
-  out.sr_positions = target_;
-  out.input_vertex = base_.source_vertex;
+  out.hierarchy = std::move(base_.hierarchy);
+  out.sr_positions = std::move(target_);
+  out.input_vertex = std::move(base_.source_vertex);
   out.patch_count = segmentation_.patch_count();
   out.segmentation_level = segmentation_.level;
   out.step = step_;
@@ -408,36 +521,7 @@ Result<EncodedMesh> Encoder::run() {
 Result<EncodedMesh> encode_mesh(const SrHierarchy& hierarchy, std::span<const Vec3d> positions,
                                 const EncodeOptions& options) {
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  return arena.execute([&]() -> Result<EncodedMesh> {
-    const bool budgeted = options.max_bytes || options.target_psnr > 0;
-    if (options.base_position_bits > 0 || !budgeted) {
-      EncodeOptions o = options;
-      if (o.base_position_bits == 0) o.base_position_bits = kDefaultBasePositionBits;
-      return Encoder(hierarchy, positions, o).run();
-    }
-    // Under a budget the base quantisation error is not absorbed by the (truncated) details:
-    // it spreads through every level. Coarser bases leave more bytes for coefficients; the best
-    // trade-off depends on the mesh and the rate, so try a few and keep the best file.
-    std::optional<EncodedMesh> best;
-    std::optional<Error> first_error;
-    double best_score = -INFINITY;
-    for (int bits : kBasePositionBitsCandidates) {
-      EncodeOptions o = options;
-      o.base_position_bits = bits;
-      auto e = Encoder(hierarchy, positions, o).run();
-      if (!e) {
-        if (!first_error) first_error = e.error();
-        continue;
-      }
-      const double score = options.target_psnr > 0
-                               ? -double(e->file.size())
-                               : psnr_of(e->reconstruction, e->sr_positions,
-                                         bounding_box(e->sr_positions).diagonal());
-      if (score > best_score) best_score = score, best = std::move(e.value());
-    }
-    if (!best) return *first_error;
-    return std::move(*best);
-  });
+  return arena.execute([&] { return Encoder(hierarchy, positions, options).run(); });
 }
 
 }  // namespace srwave
