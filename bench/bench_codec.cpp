@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "bench_mesh.h"
@@ -184,25 +185,24 @@ void BM_EncodeMesh(benchmark::State& state) {
   EncodeOptions o = mesh_encode_options();
   o.base_position_bits = static_cast<int>(state.range(0));
   EncodedMesh::Seconds sum;
+  std::optional<EncodedMesh> last;
   for (auto _ : state) {
     auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
-    if (e) {
-      sum.base += e->seconds.base;
-      sum.segment += e->seconds.segment;
-      sum.analyze += e->seconds.analyze;
-      sum.entropy += e->seconds.entropy;
-      sum.allocate += e->seconds.allocate;
-    }
     if (!e || (o.base_position_bits == 0 && e->file != f.file)) {
       state.SkipWithError("encode failed or not deterministic");
       break;
     }
-    if (o.base_position_bits != 0 && f.file != e->file) {  // this variant's own figures
-      f.bpv = 8.0 * e->file.size() / f.sr_vertices;
-      f.psnr = psnr(e->reconstruction, e->sr_positions);
-      f.file = std::move(e->file);
-    }
-    benchmark::DoNotOptimize(f.file.data());
+    sum.base += e->seconds.base;
+    sum.segment += e->seconds.segment;
+    sum.analyze += e->seconds.analyze;
+    sum.entropy += e->seconds.entropy;
+    sum.allocate += e->seconds.allocate;
+    benchmark::DoNotOptimize(e->file.data());
+    last = std::move(e.value());  // frees the previous result (timed, as a caller's would be)
+  }
+  if (last && o.base_position_bits != 0) {  // this variant's own figures
+    f.bpv = 8.0 * last->file.size() / f.sr_vertices;
+    f.psnr = psnr(last->reconstruction, last->sr_positions);
   }
   set_mesh_counters(state, f);
   // Where the time goes (wall milliseconds per encode_mesh call).

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "codec/fresh_memory.h"
 #include "srwave/format.h"
 
 namespace srwave::codec {
@@ -207,8 +208,16 @@ Result<EncodedCoefficients> encode_coefficients_prefix(const CoefficientTree& tr
     return make_error(ErrorCode::kInvalidArgument, "coefficient count differs from the tree");
 
   const size_t n = 3 * tree.size();
-  PlaneState state(tree.size());
+  PlaneState state;
+  reserve_fresh(state.magnitude, n);
+  reserve_fresh(state.significant_plane, n);
+  reserve_fresh(state.negative, n);
+  reserve_fresh(state.entry_plane, tree.size());
+  state.reset(tree.size());
   EncoderIo io;
+  reserve_fresh(io.value, n);
+  reserve_fresh(io.negative, n);
+  reserve_fresh(io.scaled, n);
   io.value.resize(n);
   io.negative.resize(n);
   io.scaled.resize(n);

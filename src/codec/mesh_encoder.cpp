@@ -11,6 +11,7 @@
 #include "codec/base_mesh_coder.h"
 #include "codec/bitplane_coder.h"
 #include "codec/codec_payloads.h"
+#include "codec/fresh_memory.h"
 #include "codec/patch_streams.h"
 #include "codec/rate_allocation.h"
 #include "srwave/container.h"
@@ -114,7 +115,7 @@ class Encoder {
   int choose_base_bits(uint64_t budget) const;
   Result<uint64_t> psnr_budget(EncodedMesh* out);
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out);
-  std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep) const;
+  std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
 
   const SrHierarchy& input_h_;
   std::span<const Vec3d> input_positions_;
@@ -125,7 +126,12 @@ class Encoder {
   PatchTransform transform_;
   std::vector<Vec3d> target_;  // SR input in decoder order (exact base)
   std::vector<Vec3d> detail_;  // analysis output (global frame)
-  std::vector<Vec3d> local_;   // weighted local coefficients, per vertex id
+  // Weighted local coefficients in stream order (the streams' entries one after the other), so
+  // each stream codes a slice; slot_[v - first odd] is vertex v's entry.
+  std::vector<Vec3d> local_;
+  std::vector<uint32_t> slot_;
+  std::vector<size_t> stream_offset_;
+  std::vector<Vec3d> positions_;  // scratch: the closed loop's and a cut's reconstruction
   std::vector<double> weights_;
   double step_ = 0, diagonal_ = 0;
   std::vector<StreamLayout> layouts_;
@@ -146,6 +152,7 @@ Status Encoder::prepare_base(int bits) {
   base_ = std::move(base.value());
   if (!same_order) {
     const SrHierarchy& h = base_.hierarchy;
+    reserve_fresh(target_, h.total_vertex_count());
     target_.resize(h.total_vertex_count());
     for (uint32_t v = 0; v < target_.size(); ++v)
       target_[v] = input_positions_[base_.source_vertex[v]];
@@ -161,7 +168,9 @@ Status Encoder::prepare_patches() {
   const SrHierarchy& h = base_.hierarchy;
   const int levels = h.levels();
   auto t = Clock::now();
-  std::vector<Vec3d> global_detail = target_;
+  std::vector<Vec3d>& global_detail = detail_;  // reused by prepare_coefficients
+  reserve_fresh(global_detail, target_.size());
+  global_detail.assign(target_.begin(), target_.end());
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
   const Stencils global = build_stencils(h, Predictor::kButterfly);
   analyze(h, global, global_detail, {.threads = o_.threads});
@@ -185,6 +194,16 @@ Status Encoder::prepare_patches() {
   if (!transform) return transform.error();
   transform_ = std::move(transform.value());
   layouts_ = stream_layouts(h, transform_);
+  const uint32_t first = h.vertex_count[0];
+  reserve_fresh(slot_, h.total_vertex_count() - first);
+  slot_.resize(h.total_vertex_count() - first);
+  stream_offset_.assign(1, 0);
+  for (const StreamLayout& layout : layouts_) {
+    const size_t offset = stream_offset_.back();
+    for (size_t k = 0; k < layout.vertices.size(); ++k)
+      slot_[layout.vertices[k] - first] = static_cast<uint32_t>(offset + k);
+    stream_offset_.push_back(offset + layout.vertices.size());
+  }
   seconds_.segment += seconds_since(t);
   return Ok{};
 }
@@ -195,7 +214,8 @@ void Encoder::prepare_coefficients() {
   const SrHierarchy& h = base_.hierarchy;
   const int levels = h.levels();
   const auto t = Clock::now();
-  detail_ = target_;
+  reserve_fresh(detail_, target_.size());
+  detail_.assign(target_.begin(), target_.end());
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), detail_.begin());
   analyze(h, transform_.stencils, detail_, {.threads = o_.threads});
   weights_.clear();
@@ -210,16 +230,19 @@ void Encoder::prepare_coefficients() {
 // stream computes, so at full rate both sides use the same frames exactly.
 void Encoder::closed_loop() {
   const SrHierarchy& h = base_.hierarchy;
-  local_.assign(h.total_vertex_count(), Vec3d{0, 0, 0});
-  std::vector<Vec3d> data(h.total_vertex_count());
-  std::copy(base_.base_positions.begin(), base_.base_positions.end(), data.begin());
+  const uint32_t first = h.vertex_count[0];
+  reserve_fresh(local_, slot_.size());
+  local_.resize(slot_.size());
+  reserve_fresh(positions_, h.total_vertex_count());
+  positions_.resize(h.total_vertex_count());
+  std::copy(base_.base_positions.begin(), base_.base_positions.end(), positions_.begin());
   CodecFrames frames(h, transform_);
   const double q = step_;
-  reconstruct_levels(h, transform_.stencils, frames, data,
+  reconstruct_levels(h, transform_.stencils, frames, positions_,
                      [&](int j, uint32_t v, const LocalFrame& f) {
                        const double w = weights_[j - 1], inverse = 1.0 / w;
                        const Vec3d l = to_local(f, detail_[v]) * w;
-                       local_[v] = l;
+                       local_[slot_[v - first]] = l;
                        Vec3d deq;
                        for (int c = 0; c < 3; ++c) {
                          // The decoder's reconstruction of a fully decoded component
@@ -239,8 +262,8 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
   std::vector<std::optional<Error>> errors(layouts_.size());
   tbb::parallel_for(size_t{0}, layouts_.size(), [&](size_t s) {
     const StreamLayout& layout = layouts_[s];
-    std::vector<Vec3d> coefficients(layout.vertices.size());
-    for (size_t k = 0; k < coefficients.size(); ++k) coefficients[k] = local_[layout.vertices[k]];
+    const std::span<const Vec3d> coefficients(local_.data() + stream_offset_[s],
+                                              layout.vertices.size());
     auto encoded = encode_coefficients_prefix(layout.tree, coefficients, {step_, 0.0}, max_bytes);
     if (!encoded) {
       errors[s] = encoded.error();
@@ -259,11 +282,13 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
   return Ok{};
 }
 
-std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) const {
+std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
   std::vector<std::span<const uint8_t>> bytes(streams_.size());
   for (size_t s = 0; s < streams_.size(); ++s)
     bytes[s] = std::span<const uint8_t>(streams_[s].encoded.bytes).first(keep[s]);
-  std::vector<Vec3d> local(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
+  // The analysis output is not needed any more: its memory holds the decoded coefficients.
+  std::vector<Vec3d>& local = detail_;
+  local.assign(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
   // Streams written by this encoder always decode.
   (void)decode_streams(layouts_, bytes, {step_, 0.0}, local);
   return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
