@@ -190,31 +190,59 @@ using namespace codec;
 Result<EncodedCoefficients> encode_coefficients(const CoefficientTree& tree,
                                                 std::span<const Vec3d> coefficients,
                                                 const QuantizerOptions& quantizer) {
-  return codec::encode_coefficients_prefix(tree, coefficients, quantizer, UINT64_MAX);
+  StreamEncoder encoder;
+  SRWAVE_TRY(encoder.start(tree, coefficients, quantizer));
+  while (encoder.next_plane() >= 0) encoder.code_plane();
+  return encoder.finish();
 }
 
 }  // namespace srwave
 
 namespace srwave::codec {
 
-Result<EncodedCoefficients> encode_coefficients_prefix(const CoefficientTree& tree,
-                                                       std::span<const Vec3d> coefficients,
-                                                       const QuantizerOptions& quantizer,
-                                                       uint64_t max_bytes) {
+struct StreamEncoder::State {
+  Layout layout;
+  const CoefficientTree* tree = nullptr;
+  PlaneState plane_state;
+  EncoderIo io;
+  Contexts contexts;
+  EncodedCoefficients out;
+  double q2 = 0, left = 0;
+  int next = -1;
+
+  void record(int plane, PassKind pass) {
+    left -= io.reduction;
+    out.truncation_points.push_back(
+        {plane, pass, io.coder.prefix_bytes_bound(), io.reduction * q2, std::max(left, 0.0) * q2});
+    io.reduction = 0;
+  }
+};
+
+StreamEncoder::StreamEncoder() = default;
+StreamEncoder::~StreamEncoder() = default;
+StreamEncoder::StreamEncoder(StreamEncoder&&) noexcept = default;
+StreamEncoder& StreamEncoder::operator=(StreamEncoder&&) noexcept = default;
+
+Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
+                            const QuantizerOptions& quantizer) {
   SRWAVE_TRY(check_quantizer(quantizer));
   auto layout = make_layout(tree);
   if (!layout) return layout.error();
   if (coefficients.size() != tree.size())
     return make_error(ErrorCode::kInvalidArgument, "coefficient count differs from the tree");
+  s_ = std::make_unique<State>();
+  State& st = *s_;
+  st.layout = std::move(layout.value());
+  st.tree = &tree;
 
   const size_t n = 3 * tree.size();
-  PlaneState state;
+  PlaneState& state = st.plane_state;
   reserve_fresh(state.magnitude, n);
   reserve_fresh(state.significant_plane, n);
   reserve_fresh(state.negative, n);
   reserve_fresh(state.entry_plane, tree.size());
   state.reset(tree.size());
-  EncoderIo io;
+  EncoderIo& io = st.io;
   reserve_fresh(io.value, n);
   reserve_fresh(io.negative, n);
   reserve_fresh(io.scaled, n);
@@ -223,8 +251,8 @@ Result<EncodedCoefficients> encode_coefficients_prefix(const CoefficientTree& tr
   io.scaled.resize(n);
   io.state = &state;
   io.rounding = quantizer.rounding;
-  EncodedCoefficients out;
-  out.level_planes.assign(layout->max_level + 1, 0);
+  EncodedCoefficients& out = st.out;
+  out.level_planes.assign(st.layout.max_level + 1, 0);
   const double limit = static_cast<double>(uint64_t{1} << format::kBitplaneMaxPlanes);
   double initial = 0;
   for (size_t i = 0; i < tree.size(); ++i) {
@@ -247,37 +275,53 @@ Result<EncodedCoefficients> encode_coefficients_prefix(const CoefficientTree& tr
       top = std::max<uint8_t>(top, static_cast<uint8_t>(std::bit_width(io.value[idx])));
     }
   }
-  const double q2 = quantizer.step * quantizer.step;
-  out.initial_distortion = initial * q2;
-  for (int j = 1; j <= layout->max_level; ++j) {
-    if (!layout->present[j]) continue;
+  st.q2 = quantizer.step * quantizer.step;
+  out.initial_distortion = initial * st.q2;
+  for (int j = 1; j <= st.layout.max_level; ++j) {
+    if (!st.layout.present[j]) continue;
     io.coder.encode_raw_bits(out.level_planes[j], format::kBitplaneHeaderBits);
     out.planes = std::max<int>(out.planes, out.level_planes[j]);
   }
+  st.left = initial;
+  st.record(out.planes, PassKind::kHeader);
+  st.next = out.planes - 1;
+  return Ok{};
+}
 
-  double left = initial;
-  auto record = [&](int plane, PassKind pass) {
-    left -= io.reduction;
-    out.truncation_points.push_back(
-        {plane, pass, io.coder.prefix_bytes_bound(), io.reduction * q2, std::max(left, 0.0) * q2});
-    io.reduction = 0;
-  };
-  record(out.planes, PassKind::kHeader);
-  auto contexts = std::make_unique<Contexts>();
-  const PassContext x{tree, *layout, out.level_planes, state, *contexts};
+int StreamEncoder::next_plane() const {
+  return s_ ? s_->next : -1;
+}
+
+void StreamEncoder::code_plane() {
+  State& st = *s_;
+  const int p = st.next;
+  if (p < 0) return;
+  const PassContext x{*st.tree, st.layout, st.out.level_planes, st.plane_state, st.contexts};
   uint32_t stop = 0;
-  // Passes whose start lies past max_bytes can never be used: stop at the first pass boundary
-  // beyond it (the flushed prefix decodes like any prefix of the whole stream).
-  for (int p = out.planes - 1; p >= 0 && io.coder.prefix_bytes_bound() < max_bytes; --p) {
-    significance_pass(io, x, p, stop);
-    record(p, PassKind::kSignificance);
-    if (io.coder.prefix_bytes_bound() >= max_bytes) break;
-    refinement_pass(io, x, p, stop);
-    record(p, PassKind::kRefinement);
-  }
-  out.bytes = io.coder.finish();
+  significance_pass(st.io, x, p, stop);
+  st.record(p, PassKind::kSignificance);
+  refinement_pass(st.io, x, p, stop);
+  st.record(p, PassKind::kRefinement);
+  --st.next;
+}
+
+uint64_t StreamEncoder::bytes_bound() const {
+  return s_->io.coder.prefix_bytes_bound();
+}
+
+const EncodedCoefficients& StreamEncoder::coded() const {
+  return s_->out;
+}
+
+// A stream stopped before its last plane is a prefix of the whole one: its flush pins every
+// pass coded so far whatever would follow, so each truncation point decodes as recorded.
+EncodedCoefficients StreamEncoder::finish() {
+  State& st = *s_;
+  EncodedCoefficients out = std::move(st.out);
+  out.bytes = st.io.coder.finish();
   for (TruncationPoint& t : out.truncation_points)
     t.bytes = std::min<uint64_t>(t.bytes, out.bytes.size());
+  s_.reset();
   return out;
 }
 

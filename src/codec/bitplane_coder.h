@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <vector>
 
 #include "codec/arithmetic_coder.h"
@@ -217,11 +219,27 @@ Result<StreamStatus> decode_coefficients_into(const CoefficientTree& tree,
                                               std::span<const uint32_t> slot, std::span<Vec3d> out,
                                               PlaneState& state);
 
-// encode_coefficients, stopping at the first pass boundary at or beyond `max_bytes` (the
-// encoder of a file of that budget needs no more). UINT64_MAX: the whole stream.
-Result<EncodedCoefficients> encode_coefficients_prefix(const CoefficientTree& tree,
-                                                       std::span<const Vec3d> coefficients,
-                                                       const QuantizerOptions& quantizer,
-                                                       uint64_t max_bytes);
+// The encoder of one stream (encode_coefficients), plane by plane: a caller that needs only a
+// prefix (a file budget) stops coding where no allocation can reach.
+class StreamEncoder {
+ public:
+  StreamEncoder();
+  ~StreamEncoder();
+  StreamEncoder(StreamEncoder&&) noexcept;
+  StreamEncoder& operator=(StreamEncoder&&) noexcept;
+
+  // Quantises and codes the header; `tree` must outlive the encoder.
+  Status start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
+               const QuantizerOptions& quantizer);
+  int next_plane() const;        // -1: every plane coded
+  void code_plane();             // the significance and refinement passes of next_plane()
+  uint64_t bytes_bound() const;  // a prefix that decodes everything coded so far
+  const EncodedCoefficients& coded() const;  // truncation points so far (bytes: bounds)
+  EncodedCoefficients finish();              // flushes the coder
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
 
 }  // namespace srwave::codec

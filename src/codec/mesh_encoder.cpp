@@ -42,21 +42,6 @@ struct CodedStream {
   RdCurve curve;
 };
 
-RdCurve curve_of(const EncodedCoefficients& e) {
-  RdCurve c;
-  c.bytes.push_back(0);
-  c.distortion.push_back(e.initial_distortion);
-  for (const TruncationPoint& t : e.truncation_points) {
-    c.bytes.push_back(std::max(c.bytes.back(), std::min<uint64_t>(t.bytes, e.bytes.size())));
-    c.distortion.push_back(t.distortion);
-  }
-  if (c.bytes.back() != e.bytes.size()) {  // the whole stream is always a cut
-    c.bytes.push_back(e.bytes.size());
-    c.distortion.push_back(c.distortion.back());
-  }
-  return c;
-}
-
 // Estimated distortion of a stream cut after `bytes`: linear between the curve's points (a cut
 // inside a pass decodes the part of the pass it holds).
 double distortion_at(const RdCurve& c, uint64_t bytes) {
@@ -256,28 +241,90 @@ void Encoder::closed_loop() {
                      {.threads = o_.threads});
 }
 
+// The RD curve of a stream coded so far (truncation point bytes are bounds until it is
+// finished, `total` its length).
+RdCurve curve_of_points(const EncodedCoefficients& e, uint64_t total) {
+  RdCurve c;
+  c.bytes.push_back(0);
+  c.distortion.push_back(e.initial_distortion);
+  for (const TruncationPoint& t : e.truncation_points) {
+    c.bytes.push_back(std::max(c.bytes.back(), std::min<uint64_t>(t.bytes, total)));
+    c.distortion.push_back(t.distortion);
+  }
+  if (c.bytes.back() != total) {  // the whole stream is always a cut
+    c.bytes.push_back(total);
+    c.distortion.push_back(c.distortion.back());
+  }
+  return c;
+}
+
+// Codes the streams plane by plane, all together, and stops (under a budget) once the budget's
+// allocation ends at least one whole plane before the end of every stream still open: the
+// passes after that cannot be taken (the weights make a plane's passes worth about the same per
+// byte in every stream, and later passes of a stream are worth less than earlier ones).
 Status Encoder::entropy_code(uint64_t max_bytes) {
   auto t = Clock::now();
-  streams_.assign(layouts_.size(), {});
-  std::vector<std::optional<Error>> errors(layouts_.size());
-  tbb::parallel_for(size_t{0}, layouts_.size(), [&](size_t s) {
-    const StreamLayout& layout = layouts_[s];
+  const size_t n = layouts_.size();
+  std::vector<StreamEncoder> coders(n);
+  std::vector<std::optional<Error>> errors(n);
+  tbb::parallel_for(size_t{0}, n, [&](size_t s) {
     const std::span<const Vec3d> coefficients(local_.data() + stream_offset_[s],
-                                              layout.vertices.size());
-    auto encoded = encode_coefficients_prefix(layout.tree, coefficients, {step_, 0.0}, max_bytes);
-    if (!encoded) {
-      errors[s] = encoded.error();
-      return;
-    }
-    streams_[s].layout = &layout;
-    streams_[s].encoded = std::move(encoded.value());
-    streams_[s].curve = curve_of(streams_[s].encoded);
+                                              layouts_[s].vertices.size());
+    const Status started = coders[s].start(layouts_[s].tree, coefficients, {step_, 0.0});
+    if (!started) errors[s] = started.error();
   });
   for (auto& e : errors)
     if (e)
       return make_error(e->code, e->code == ErrorCode::kLimit
                                      ? e->message + " (lower --quantization-bits)"
                                      : e->message);
+  // planes[s]: planes to code for stream s in this round.
+  auto code = [&](const std::vector<int>& planes) {
+    tbb::parallel_for(size_t{0}, n, [&](size_t s) {
+      for (int k = 0; k < planes[s] && coders[s].next_plane() >= 0; ++k) coders[s].code_plane();
+    });
+  };
+  std::vector<int> planes(n, 0);
+  if (max_bytes == UINT64_MAX) {
+    planes.assign(n, 64);
+    code(planes);
+  } else {
+    int top = -1;
+    for (const StreamEncoder& c : coders) top = std::max(top, c.next_plane());
+    for (int p = top; p >= 0; --p) {
+      uint64_t total = 0;
+      for (size_t s = 0; s < n; ++s) {
+        planes[s] = coders[s].next_plane() == p;
+        total += coders[s].bytes_bound();
+      }
+      if (total >= max_bytes) break;
+      code(planes);
+    }
+    const uint64_t fixed = fixed_bytes() + n * (kChunkIndex + 2);
+    const uint64_t budget = max_bytes > fixed ? max_bytes - fixed : 0;
+    for (;;) {
+      std::vector<RdCurve> curves(n);
+      for (size_t s = 0; s < n; ++s)
+        curves[s] = curve_of_points(coders[s].coded(), coders[s].bytes_bound());
+      const Allocation a = allocate(curves, budget);
+      bool more = false;
+      for (uint32_t s = 0; s < n; ++s) {
+        // The bytes at the end of the last plane but one (2 truncation points a plane).
+        const auto& points = coders[s].coded().truncation_points;
+        const uint64_t margin = points.size() >= 3 ? points[points.size() - 3].bytes : 0;
+        planes[s] = coders[s].next_plane() >= 0 && a.stream_bytes(curves, s) > margin;
+        more = more || planes[s];
+      }
+      if (!more) break;
+      code(planes);
+    }
+  }
+  streams_.assign(n, {});
+  tbb::parallel_for(size_t{0}, n, [&](size_t s) {
+    streams_[s].layout = &layouts_[s];
+    streams_[s].encoded = coders[s].finish();
+    streams_[s].curve = curve_of_points(streams_[s].encoded, streams_[s].encoded.bytes.size());
+  });
   seconds_.entropy += seconds_since(t);
   return Ok{};
 }
@@ -299,7 +346,7 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
 // writes the container. Fills `out`'s figures when given.
 uint64_t Encoder::fixed_bytes() const {
   return kContainerFixed + 3 * kChunkIndex + header_.size() + base_.bytes.size() +
-         segmentation_bytes_.size() + (o_.rd_table ? kChunkIndex + 2 * streams_.size() : 0);
+         segmentation_bytes_.size() + (o_.rd_table ? kChunkIndex + 2 * layouts_.size() : 0);
 }
 
 Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
@@ -469,8 +516,8 @@ Status Encoder::encode_coefficient_streams(int bits, uint64_t max_bytes) {
   SRWAVE_TRY(prepare_base(bits));
   if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
   prepare_coefficients();
-  SRWAVE_TRY(entropy_code(max_bytes));
   write_fixed_chunks();
+  SRWAVE_TRY(entropy_code(max_bytes));
   return Ok{};
 }
 
