@@ -53,8 +53,10 @@ Status check_quantizer(const QuantizerOptions& q) {
 struct EncoderIo {
   ArithmeticEncoder coder;
   std::vector<uint32_t> value;  // quantised magnitudes, 3 per entry
-  std::vector<uint8_t> negative;
-  std::vector<double> scaled;  // |x| / q
+  // The coefficients themselves (the caller's, 3 components per entry): signs and |x| / q come
+  // from them when needed rather than from two more arrays of 3 per entry.
+  const Vec3d* coefficients = nullptr;
+  double step = 1;
   const PlaneState* state = nullptr;
   double rounding = 0;
   double reduction = 0;
@@ -71,17 +73,22 @@ struct EncoderIo {
     return bit;
   }
   bool code_sign(BitModel& m, uint32_t idx) {
-    coder.encode(negative[idx], m);
-    return negative[idx];
+    const bool negative = component(idx) < 0;
+    coder.encode(negative, m);
+    return negative;
   }
   static constexpr bool stopped() { return false; }
+  double component(uint32_t idx) const { return coefficients[idx / 3][static_cast<int>(idx % 3)]; }
+  double scaled(uint32_t idx) const { return std::abs(component(idx)) / step; }
   void significant(uint32_t idx, int plane) {
-    const double e = scaled[idx] - reconstruct(int32_t{1} << plane, plane, rounding);
-    reduction += scaled[idx] * scaled[idx] - e * e;
+    const double a = scaled(idx);
+    const double e = a - reconstruct(int32_t{1} << plane, plane, rounding);
+    reduction += a * a - e * e;
   }
   void refined(uint32_t idx, int plane, int32_t before) {
-    const double e0 = scaled[idx] - reconstruct(before, plane + 1, rounding);
-    const double e1 = scaled[idx] - reconstruct(state->magnitude[idx], plane, rounding);
+    const double a = scaled(idx);
+    const double e0 = a - reconstruct(before, plane + 1, rounding);
+    const double e1 = a - reconstruct(state->magnitude[idx], plane, rounding);
     reduction += e0 * e0 - e1 * e1;
   }
 };
@@ -244,11 +251,10 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
   state.reset(tree.size());
   EncoderIo& io = st.io;
   reserve_fresh(io.value, n);
-  reserve_fresh(io.negative, n);
-  reserve_fresh(io.scaled, n);
+
   io.value.resize(n);
-  io.negative.resize(n);
-  io.scaled.resize(n);
+  io.coefficients = coefficients.data();
+  io.step = quantizer.step;
   io.state = &state;
   io.rounding = quantizer.rounding;
   EncodedCoefficients& out = st.out;
@@ -268,8 +274,6 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
                                                  " needs more than 30 bit planes at this step");
       const size_t idx = 3 * i + c;
       io.value[idx] = static_cast<uint32_t>(m);
-      io.negative[idx] = x < 0;
-      io.scaled[idx] = a;
       initial += a * a;
       uint8_t& top = out.level_planes[tree.level[i]];
       top = std::max<uint8_t>(top, static_cast<uint8_t>(std::bit_width(io.value[idx])));

@@ -228,7 +228,7 @@ class StreamEncoder {
   StreamEncoder(StreamEncoder&&) noexcept;
   StreamEncoder& operator=(StreamEncoder&&) noexcept;
 
-  // Quantises and codes the header; `tree` must outlive the encoder.
+  // Quantises and codes the header; `tree` and `coefficients` must outlive the encoder.
   Status start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
                const QuantizerOptions& quantizer);
   int next_plane() const;        // -1: every plane coded
