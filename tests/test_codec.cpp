@@ -6,6 +6,7 @@
 #include <random>
 
 #include "codec/arithmetic_coder.h"
+#include "codec/bitplane_coder.h"
 #include "sr_test_util.h"
 #include "srwave/codec.h"
 #include "srwave/shapes.h"
@@ -266,6 +267,42 @@ TEST(BitplaneCoder, TruncationPointsDecodeTheirPassAndReportItsDistortion) {
     EXPECT_LE(err, t.distortion * 1.0233 + 1e-30) << t.plane << " " << int(t.pass);
   }
   EXPECT_EQ(enc->truncation_points.back().bytes, enc->bytes.size());
+}
+
+// A budgeted mesh encoder stops coding a stream after some planes: the flushed stream must
+// decode those planes, report the same truncation points as the whole stream, and share its
+// bytes up to the last plane.
+TEST(BitplaneCoder, StreamStoppedEarlyIsAPrefixOfTheWholeOne) {
+  const Sample s = make_sample(1, 3, 0.01);
+  const QuantizerOptions q{.step = 2e-4};
+  auto whole = encode_coefficients(s.tree, s.coefficients, q);
+  ASSERT_TRUE(whole.ok());
+  ASSERT_GE(whole->planes, 4);
+  for (int planes = 1; planes < whole->planes; ++planes) {
+    codec::StreamEncoder encoder;
+    ASSERT_TRUE(encoder.start(s.tree, s.coefficients, q).ok());
+    for (int k = 0; k < planes; ++k) encoder.code_plane();
+    EXPECT_EQ(encoder.next_plane(), whole->planes - 1 - planes);
+    const EncodedCoefficients part = encoder.finish();
+    ASSERT_EQ(part.truncation_points.size(), size_t(1 + 2 * planes));
+    for (size_t i = 0; i < part.truncation_points.size(); ++i) {
+      const TruncationPoint &a = part.truncation_points[i], &b = whole->truncation_points[i];
+      EXPECT_EQ(a.plane, b.plane);
+      EXPECT_EQ(a.pass, b.pass);
+      EXPECT_EQ(a.distortion, b.distortion);
+      EXPECT_EQ(a.bytes, std::min<uint64_t>(b.bytes, part.bytes.size()));
+    }
+    // Bytes emitted before the last plane are final (the coder holds back only a few).
+    const uint64_t shared =
+        std::min<uint64_t>(part.truncation_points[part.truncation_points.size() - 3].bytes,
+                           part.bytes.size() > 8 ? part.bytes.size() - 8 : 0);
+    EXPECT_TRUE(std::equal(part.bytes.begin(), part.bytes.begin() + shared, whole->bytes.begin()));
+    auto dec = decode_coefficients(s.tree, part.bytes, q);
+    ASSERT_TRUE(dec.ok());
+    EXPECT_GE(dec->complete_planes, planes);
+    EXPECT_LE(squared_error(dec->coefficients, s.coefficients),
+              part.truncation_points.back().distortion * 1.0233 + 1e-30);
+  }
 }
 
 TEST(BitplaneCoder, GarbageNeverCrashes) {
