@@ -455,8 +455,8 @@ int Encoder::choose_base_bits(uint64_t budget) const {
   // Everything coded: the error stays on the base vertices. Else the fine details near a base
   // vertex, which would absorb its error, are mostly cut (their coded precision is coarser than
   // that error): it spreads with the synthesis gain of every level, and the coded coarse details
-  // spend bytes on it, about as much again (the factor 2, measured: on fandisk at 4, 8 and 16
-  // and elephant at 16, 32 and 64 bits per input vertex this picks the best of 10..16 bits).
+  // spend bytes on it, about as much again (the factor 2 is measured: on fandisk and elephant
+  // at three rates each this picks the best of 10..16 bits or one within 0.1 dB, docs/codec.md).
   bool everything = true;
   for (uint32_t s = 0; s < curves.size(); ++s)
     everything = everything && a.stream_bytes(curves, s) >= curves[s].bytes.back();
