@@ -118,6 +118,29 @@ TEST(MeshCodec, BudgetedFileDecodesToTheEncodersReconstruction) {
   }
 }
 
+// The automatic base precision (one encoding, a second one when the first guess is not the
+// choice) is close to the best fixed one and still decodes to the encoder's reconstruction.
+TEST(MeshCodec, AutomaticBasePrecisionIsNearTheBestFixedOne) {
+  for (uint64_t budget : {uint64_t{2500}, uint64_t{6000}, uint64_t{20000}, uint64_t{0}}) {
+    EncodeOptions o;
+    o.max_bytes = budget;
+    auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    auto d = decode_mesh(bytes_of(e->file));
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    EXPECT_EQ(d->positions, e->reconstruction);
+    const double automatic = psnr(e->reconstruction, e->sr_positions);
+    double best = -INFINITY;
+    for (int bits : {10, 12, 14, 16}) {
+      o.base_position_bits = bits;
+      auto fixed = encode_mesh(sample().hierarchy, sample().positions, o);
+      ASSERT_TRUE(fixed.ok()) << fixed.error().message;
+      best = std::max(best, psnr(fixed->reconstruction, fixed->sr_positions));
+    }
+    EXPECT_GE(automatic, best - 0.5) << budget << ": " << automatic << " dB, best " << best;
+  }
+}
+
 TEST(MeshCodec, MoreBytesGiveLessError) {
   double previous = 0;
   for (uint64_t budget : {2500, 5000, 10000, 20000}) {
