@@ -9,13 +9,13 @@
 #include <optional>
 
 #include "codec/base_mesh_coder.h"
+#include "codec/base_precision.h"
 #include "codec/bitplane_coder.h"
 #include "codec/codec_payloads.h"
 #include "codec/fresh_memory.h"
 #include "codec/patch_streams.h"
 #include "codec/rate_allocation.h"
 #include "srwave/container.h"
-#include "srwave/draco_mesh.h"
 #include "srwave/format.h"
 #include "srwave/mesh_codec.h"
 
@@ -31,8 +31,7 @@ double seconds_since(Clock::time_point t) {
 
 constexpr uint64_t kContainerFixed = format::kContainerHeaderBytes + 4;  // header + index CRC
 // Automatic base precision: the first encoding uses a guess, then the Lagrangian choice among
-// the candidates (base_bits_cost) may ask for one more encoding of the coefficients.
-constexpr int kBasePositionBitsCandidates[] = {10, 12, 14, 16};
+// the candidates (base_precision.h) may ask for one more encoding of the coefficients.
 constexpr int kGuessBudgeted = 14, kGuessFull = 16;
 constexpr uint64_t kChunkIndex = 10;  // a typical index entry (the fit loop corrects it)
 
@@ -440,55 +439,14 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
   }
 }
 
-// The base precision, chosen by the allocation's own criterion: a candidate costs its Draco
-// bytes at the slope (distortion per byte) where the allocation cuts the streams, and leaves
-// the squared error of Draco's grid on the base vertices. Coded details absorb that error;
-// truncated ones let it spread with the synthesis gain of all levels, so it is weighted between
-// 1 (full rate) and that gain by the share of the detail energy the cut leaves.
 int Encoder::choose_base_bits(uint64_t budget) const {
   std::vector<RdCurve> curves;
   for (const CodedStream& s : streams_) curves.push_back(s.curve);
   const uint64_t fixed = fixed_bytes() + streams_.size() * (kChunkIndex + 2);
   const uint64_t coefficients =
       budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
-  const Allocation a = allocate(curves, coefficients);
-  // Everything coded: the error stays on the base vertices. Else the fine details near a base
-  // vertex, which would absorb its error, are mostly cut (their coded precision is coarser than
-  // that error): it spreads with the synthesis gain of every level, and the coded coarse details
-  // spend bytes on it, about as much again (the factor 2 is measured: on fandisk and elephant
-  // at three rates each this picks the best of 10..16 bits or one within 0.1 dB, docs/codec.md).
-  bool everything = true;
-  for (uint32_t s = 0; s < curves.size(); ++s)
-    everything = everything && a.stream_bytes(curves, s) >= curves[s].bytes.back();
-  const double gain = everything ? 1.0 : 2 * butterfly_synthesis_gain(input_h_.levels());
-  const double slope = a.taken.empty() ? INFINITY : a.taken.back().slope;
-
-  TriMesh base;
-  base.positions.assign(input_positions_.begin(),
-                        input_positions_.begin() + input_h_.base_vertex_count());
-  base.triangles = input_h_.base_triangles;
-  const BoundingBox box = bounding_box(base.positions);
-  const Vec3d extent = box.max - box.min;
-  const double range = std::max({extent.x, extent.y, extent.z, 1e-300});
-  int best = base_.position_bits;
-  double best_cost = INFINITY;
-  for (int bits : kBasePositionBitsCandidates) {
-    auto bytes = draco_encode(base, {.position_bits = bits});
-    if (!bytes) continue;
-    // Draco rounds to a grid of step range / (2^bits - 1) from the box's corner.
-    const double step = range / static_cast<double>((uint64_t{1} << bits) - 1);
-    double error = 0;
-    for (const Vec3d& p : base.positions)
-      for (int c = 0; c < 3; ++c) {
-        const double x = p[c] - box.min[c];
-        const double e = x - std::round(x / step) * step;
-        error += e * e;
-      }
-    const double cost =
-        std::isfinite(slope) ? gain * error + slope * double(bytes->size()) : double(bytes->size());
-    if (cost < best_cost) best_cost = cost, best = bits;
-  }
-  return best;
+  return choose_base_position_bits(input_h_, input_positions_, curves,
+                                   allocate(curves, coefficients), base_.position_bits);
 }
 
 void Encoder::write_fixed_chunks() {

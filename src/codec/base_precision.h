@@ -1,0 +1,22 @@
+// The automatic precision of the base mesh (docs/codec.md, encoder step 2): the allocation's own
+// Lagrangian criterion applied to Draco's quantisation of the base.
+#pragma once
+
+#include <span>
+
+#include "codec/rate_allocation.h"
+#include "srwave/hierarchy.h"
+#include "srwave/vec3.h"
+
+namespace srwave::codec {
+
+inline constexpr int kBasePositionBitsCandidates[] = {10, 12, 14, 16};
+
+// The candidate bits with the least gain * (squared error of Draco's grid on the base vertices)
+// + slope * (Draco bytes), where the slope (distortion per byte) and the gain come from the
+// allocation `a` of the streams' `curves` at the file's budget. `h` and `positions` are the
+// caller's SR mesh; `fallback` is returned if Draco codes no candidate.
+int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> positions,
+                              std::span<const RdCurve> curves, const Allocation& a, int fallback);
+
+}  // namespace srwave::codec
