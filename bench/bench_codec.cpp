@@ -28,6 +28,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "bench_mesh.h"
@@ -177,27 +178,42 @@ void set_mesh_counters(benchmark::State& state, const MeshFixture& f) {
   state.counters["psnr"] = f.psnr;
 }
 
-// Arg: base_position_bits. 0, the default: under a budget the encoder tries 10, 12 and 14 bits
-// for the base mesh and keeps the best file (three encodings); 12: one encoding.
+// Arg: base_position_bits. 0, the default: the encoder picks the base mesh's bits itself (one
+// encoding when its first guess is the choice, else the coefficients are coded once more);
+// 12: fixed, one encoding.
 void BM_EncodeMesh(benchmark::State& state) {
   const bench::BenchMesh& mesh = sr_mesh();
   MeshFixture f = mesh_fixture();
   EncodeOptions o = mesh_encode_options();
   o.base_position_bits = static_cast<int>(state.range(0));
+  EncodedMesh::Seconds sum;
+  std::optional<EncodedMesh> last;
   for (auto _ : state) {
     auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
     if (!e || (o.base_position_bits == 0 && e->file != f.file)) {
       state.SkipWithError("encode failed or not deterministic");
       break;
     }
-    if (o.base_position_bits != 0 && f.file != e->file) {  // this variant's own figures
-      f.bpv = 8.0 * e->file.size() / f.sr_vertices;
-      f.psnr = psnr(e->reconstruction, e->sr_positions);
-      f.file = std::move(e->file);
-    }
-    benchmark::DoNotOptimize(f.file.data());
+    sum.base += e->seconds.base;
+    sum.segment += e->seconds.segment;
+    sum.analyze += e->seconds.analyze;
+    sum.entropy += e->seconds.entropy;
+    sum.allocate += e->seconds.allocate;
+    benchmark::DoNotOptimize(e->file.data());
+    last = std::move(e.value());  // frees the previous result (timed, as a caller's would be)
+  }
+  if (last && o.base_position_bits != 0) {  // this variant's own figures
+    f.bpv = 8.0 * last->file.size() / f.sr_vertices;
+    f.psnr = psnr(last->reconstruction, last->sr_positions);
   }
   set_mesh_counters(state, f);
+  // Where the time goes (wall milliseconds per encode_mesh call).
+  const auto per_encode = benchmark::Counter::kAvgIterations;
+  state.counters["ms_base"] = benchmark::Counter(1e3 * sum.base, per_encode);
+  state.counters["ms_segment"] = benchmark::Counter(1e3 * sum.segment, per_encode);
+  state.counters["ms_analyze"] = benchmark::Counter(1e3 * sum.analyze, per_encode);
+  state.counters["ms_entropy"] = benchmark::Counter(1e3 * sum.entropy, per_encode);
+  state.counters["ms_allocate"] = benchmark::Counter(1e3 * sum.allocate, per_encode);
 }
 BENCHMARK(BM_EncodeMesh)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
 
@@ -314,8 +330,12 @@ class RatioReporter : public benchmark::ConsoleReporter {
       std::printf(
           "decode_mesh, entropy decoding + synthesis: %.2f M SR vertices/s (target >= 10)\n",
           core * 1e-6);
-    const double encode = rate("BM_EncodeMesh");
-    if (encode > 0) std::printf("encode_mesh: %.2f M SR vertices/s (target >= 2)\n", encode * 1e-6);
+    for (const char* variant : {"BM_EncodeMesh/0", "BM_EncodeMesh/12"}) {
+      const double encode = rate(variant);
+      if (encode > 0)
+        std::printf("encode_mesh (%s): %.2f M SR vertices/s (target >= 2)\n", variant,
+                    encode * 1e-6);
+    }
     for (const char* peer : {"BM_DracoDecode/14", "BM_DracoDecode/11"}) {
       const double draco = rate(peer);
       if (draco <= 0) continue;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "hierarchy/fresh_array.h"
 #include "srwave/format.h"
 
 namespace srwave::codec {
@@ -52,8 +53,10 @@ Status check_quantizer(const QuantizerOptions& q) {
 struct EncoderIo {
   ArithmeticEncoder coder;
   std::vector<uint32_t> value;  // quantised magnitudes, 3 per entry
-  std::vector<uint8_t> negative;
-  std::vector<double> scaled;  // |x| / q
+  // The coefficients themselves (the caller's, 3 components per entry): signs and |x| / q come
+  // from them when needed rather than from two more arrays of 3 per entry.
+  const Vec3d* coefficients = nullptr;
+  double step = 1;
   const PlaneState* state = nullptr;
   double rounding = 0;
   double reduction = 0;
@@ -70,17 +73,22 @@ struct EncoderIo {
     return bit;
   }
   bool code_sign(BitModel& m, uint32_t idx) {
-    coder.encode(negative[idx], m);
-    return negative[idx];
+    const bool negative = component(idx) < 0;
+    coder.encode(negative, m);
+    return negative;
   }
   static constexpr bool stopped() { return false; }
+  double component(uint32_t idx) const { return coefficients[idx / 3][static_cast<int>(idx % 3)]; }
+  double scaled(uint32_t idx) const { return std::abs(component(idx)) / step; }
   void significant(uint32_t idx, int plane) {
-    const double e = scaled[idx] - reconstruct(int32_t{1} << plane, plane, rounding);
-    reduction += scaled[idx] * scaled[idx] - e * e;
+    const double a = scaled(idx);
+    const double e = a - reconstruct(int32_t{1} << plane, plane, rounding);
+    reduction += a * a - e * e;
   }
   void refined(uint32_t idx, int plane, int32_t before) {
-    const double e0 = scaled[idx] - reconstruct(before, plane + 1, rounding);
-    const double e1 = scaled[idx] - reconstruct(state->magnitude[idx], plane, rounding);
+    const double a = scaled(idx);
+    const double e0 = a - reconstruct(before, plane + 1, rounding);
+    const double e1 = a - reconstruct(state->magnitude[idx], plane, rounding);
     reduction += e0 * e0 - e1 * e1;
   }
 };
@@ -195,22 +203,68 @@ using namespace codec;
 Result<EncodedCoefficients> encode_coefficients(const CoefficientTree& tree,
                                                 std::span<const Vec3d> coefficients,
                                                 const QuantizerOptions& quantizer) {
+  StreamEncoder encoder;
+  SRWAVE_TRY(encoder.start(tree, coefficients, quantizer));
+  while (encoder.next_plane() >= 0) encoder.code_plane();
+  return encoder.finish();
+}
+
+}  // namespace srwave
+
+namespace srwave::codec {
+
+struct StreamEncoder::State {
+  Layout layout;
+  const CoefficientTree* tree = nullptr;
+  PlaneState plane_state;
+  EncoderIo io;
+  Contexts contexts;
+  EncodedCoefficients out;
+  double q2 = 0, left = 0;
+  int next = -1;
+
+  void record(int plane, PassKind pass) {
+    left -= io.reduction;
+    out.truncation_points.push_back(
+        {plane, pass, io.coder.prefix_bytes_bound(), io.reduction * q2, std::max(left, 0.0) * q2});
+    io.reduction = 0;
+  }
+};
+
+StreamEncoder::StreamEncoder() = default;
+StreamEncoder::~StreamEncoder() = default;
+StreamEncoder::StreamEncoder(StreamEncoder&&) noexcept = default;
+StreamEncoder& StreamEncoder::operator=(StreamEncoder&&) noexcept = default;
+
+Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
+                            const QuantizerOptions& quantizer) {
   SRWAVE_TRY(check_quantizer(quantizer));
   auto layout = make_layout(tree);
   if (!layout) return layout.error();
   if (coefficients.size() != tree.size())
     return make_error(ErrorCode::kInvalidArgument, "coefficient count differs from the tree");
+  s_ = std::make_unique<State>();
+  State& st = *s_;
+  st.layout = std::move(layout.value());
+  st.tree = &tree;
 
   const size_t n = 3 * tree.size();
-  PlaneState state(tree.size());
-  EncoderIo io;
+  PlaneState& state = st.plane_state;
+  srwave::detail::renew_fresh(state.magnitude, n);
+  srwave::detail::renew_fresh(state.significant_plane, n);
+  srwave::detail::renew_fresh(state.negative, n);
+  srwave::detail::renew_fresh(state.entry_plane, tree.size());
+  state.reset(tree.size());
+  EncoderIo& io = st.io;
+  srwave::detail::renew_fresh(io.value, n);
+
   io.value.resize(n);
-  io.negative.resize(n);
-  io.scaled.resize(n);
+  io.coefficients = coefficients.data();
+  io.step = quantizer.step;
   io.state = &state;
   io.rounding = quantizer.rounding;
-  EncodedCoefficients out;
-  out.level_planes.assign(layout->max_level + 1, 0);
+  EncodedCoefficients& out = st.out;
+  out.level_planes.assign(st.layout.max_level + 1, 0);
   const double limit = static_cast<double>(uint64_t{1} << format::kBitplaneMaxPlanes);
   double initial = 0;
   for (size_t i = 0; i < tree.size(); ++i) {
@@ -226,43 +280,64 @@ Result<EncodedCoefficients> encode_coefficients(const CoefficientTree& tree,
                                                  " needs more than 30 bit planes at this step");
       const size_t idx = 3 * i + c;
       io.value[idx] = static_cast<uint32_t>(m);
-      io.negative[idx] = x < 0;
-      io.scaled[idx] = a;
       initial += a * a;
       uint8_t& top = out.level_planes[tree.level[i]];
       top = std::max<uint8_t>(top, static_cast<uint8_t>(std::bit_width(io.value[idx])));
     }
   }
-  const double q2 = quantizer.step * quantizer.step;
-  out.initial_distortion = initial * q2;
-  for (int j = 1; j <= layout->max_level; ++j) {
-    if (!layout->present[j]) continue;
+  st.q2 = quantizer.step * quantizer.step;
+  out.initial_distortion = initial * st.q2;
+  for (int j = 1; j <= st.layout.max_level; ++j) {
+    if (!st.layout.present[j]) continue;
     io.coder.encode_raw_bits(out.level_planes[j], format::kBitplaneHeaderBits);
     out.planes = std::max<int>(out.planes, out.level_planes[j]);
   }
+  st.left = initial;
+  st.record(out.planes, PassKind::kHeader);
+  st.next = out.planes - 1;
+  return Ok{};
+}
 
-  double left = initial;
-  auto record = [&](int plane, PassKind pass) {
-    left -= io.reduction;
-    out.truncation_points.push_back(
-        {plane, pass, io.coder.prefix_bytes_bound(), io.reduction * q2, std::max(left, 0.0) * q2});
-    io.reduction = 0;
-  };
-  record(out.planes, PassKind::kHeader);
-  auto contexts = std::make_unique<Contexts>();
-  const PassContext x{tree, *layout, out.level_planes, state, *contexts};
+int StreamEncoder::next_plane() const {
+  return s_ ? s_->next : -1;
+}
+
+void StreamEncoder::code_plane() {
+  State& st = *s_;
+  const int p = st.next;
+  if (p < 0) return;
+  const PassContext x{*st.tree, st.layout, st.out.level_planes, st.plane_state, st.contexts};
   uint32_t stop = 0;
-  for (int p = out.planes - 1; p >= 0; --p) {
-    significance_pass(io, x, p, stop);
-    record(p, PassKind::kSignificance);
-    refinement_pass(io, x, p, stop);
-    record(p, PassKind::kRefinement);
-  }
-  out.bytes = io.coder.finish();
+  significance_pass(st.io, x, p, stop);
+  st.record(p, PassKind::kSignificance);
+  refinement_pass(st.io, x, p, stop);
+  st.record(p, PassKind::kRefinement);
+  --st.next;
+}
+
+uint64_t StreamEncoder::bytes_bound() const {
+  return s_->io.coder.prefix_bytes_bound();
+}
+
+const EncodedCoefficients& StreamEncoder::coded() const {
+  return s_->out;
+}
+
+// A stream stopped before its last plane is a prefix of the whole one: its flush pins every
+// pass coded so far whatever would follow, so each truncation point decodes as recorded.
+EncodedCoefficients StreamEncoder::finish() {
+  State& st = *s_;
+  EncodedCoefficients out = std::move(st.out);
+  out.bytes = st.io.coder.finish();
   for (TruncationPoint& t : out.truncation_points)
     t.bytes = std::min<uint64_t>(t.bytes, out.bytes.size());
+  s_.reset();
   return out;
 }
+
+}  // namespace srwave::codec
+
+namespace srwave {
 
 Result<DecodedCoefficients> decode_coefficients(const CoefficientTree& tree,
                                                 std::span<const uint8_t> bytes,

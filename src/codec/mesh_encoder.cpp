@@ -9,10 +9,12 @@
 #include <optional>
 
 #include "codec/base_mesh_coder.h"
+#include "codec/base_precision.h"
 #include "codec/bitplane_coder.h"
 #include "codec/codec_payloads.h"
 #include "codec/patch_streams.h"
 #include "codec/rate_allocation.h"
+#include "hierarchy/fresh_array.h"
 #include "srwave/container.h"
 #include "srwave/format.h"
 #include "srwave/mesh_codec.h"
@@ -28,8 +30,9 @@ double seconds_since(Clock::time_point t) {
 }
 
 constexpr uint64_t kContainerFixed = format::kContainerHeaderBytes + 4;  // header + index CRC
-constexpr int kDefaultBasePositionBits = 12;
-constexpr int kBasePositionBitsCandidates[] = {10, 12, 14};
+// Automatic base precision: the first encoding uses a guess, then the Lagrangian choice among
+// the candidates (base_precision.h) may ask for one more encoding of the coefficients.
+constexpr int kGuessBudgeted = 14, kGuessFull = 16;
 constexpr uint64_t kChunkIndex = 10;  // a typical index entry (the fit loop corrects it)
 
 struct CodedStream {
@@ -37,21 +40,6 @@ struct CodedStream {
   EncodedCoefficients encoded;
   RdCurve curve;
 };
-
-RdCurve curve_of(const EncodedCoefficients& e) {
-  RdCurve c;
-  c.bytes.push_back(0);
-  c.distortion.push_back(e.initial_distortion);
-  for (const TruncationPoint& t : e.truncation_points) {
-    c.bytes.push_back(std::max(c.bytes.back(), std::min<uint64_t>(t.bytes, e.bytes.size())));
-    c.distortion.push_back(t.distortion);
-  }
-  if (c.bytes.back() != e.bytes.size()) {  // the whole stream is always a cut
-    c.bytes.push_back(e.bytes.size());
-    c.distortion.push_back(c.distortion.back());
-  }
-  return c;
-}
 
 // Estimated distortion of a stream cut after `bytes`: linear between the curve's points (a cut
 // inside a pass decodes the part of the pass it holds).
@@ -72,7 +60,7 @@ Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const En
     if (!is_finite(p)) return make_error(ErrorCode::kInvalidMesh, "non-finite vertex position");
   if (o.quantization_bits < 4 || o.quantization_bits > 24)
     return make_error(ErrorCode::kInvalidArgument, "quantisation bits must be in [4, 24]");
-  if (o.base_position_bits < 4 || o.base_position_bits > 24)
+  if (o.base_position_bits != 0 && (o.base_position_bits < 4 || o.base_position_bits > 24))
     return make_error(ErrorCode::kInvalidArgument, "base position bits must be 0 or in [4, 24]");
   if (o.max_bytes && o.target_psnr > 0)
     return make_error(ErrorCode::kInvalidArgument, "give a byte budget or a PSNR target, not both");
@@ -100,11 +88,18 @@ class Encoder {
   Result<EncodedMesh> run();
 
  private:
-  Status prepare();
+  Status prepare_base(int bits);
+  Status prepare_patches();
+  void prepare_coefficients();
   void closed_loop();
-  Status entropy_code();
+  Status entropy_code(uint64_t max_bytes);
+  void write_fixed_chunks();
+  Status encode_coefficient_streams(int bits, uint64_t max_bytes);
+  uint64_t fixed_bytes() const;
+  int choose_base_bits(uint64_t budget) const;
+  Result<uint64_t> psnr_budget(EncodedMesh* out);
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out);
-  std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep) const;
+  std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
 
   const SrHierarchy& input_h_;
   std::span<const Vec3d> input_positions_;
@@ -115,7 +110,12 @@ class Encoder {
   PatchTransform transform_;
   std::vector<Vec3d> target_;  // SR input in decoder order (exact base)
   std::vector<Vec3d> detail_;  // analysis output (global frame)
-  std::vector<Vec3d> local_;   // weighted local coefficients, per vertex id
+  // Weighted local coefficients in stream order (the streams' entries one after the other), so
+  // each stream codes a slice; slot_[v - first odd] is vertex v's entry.
+  std::vector<Vec3d> local_;
+  std::vector<uint32_t> slot_;
+  std::vector<size_t> stream_offset_;
+  std::vector<Vec3d> positions_;  // scratch: the closed loop's and a cut's reconstruction
   std::vector<double> weights_;
   double step_ = 0, diagonal_ = 0;
   std::vector<StreamLayout> layouts_;
@@ -124,27 +124,39 @@ class Encoder {
   EncodedMesh::Seconds seconds_;
 };
 
-Status Encoder::prepare() {
-  const int levels = input_h_.levels();
+// Codes the base mesh; a new base that Draco orders like the previous one keeps the hierarchy
+// and everything built on it (only the coefficients depend on the quantised positions).
+Status Encoder::prepare_base(int bits) {
   auto t = Clock::now();
-  auto base = encode_base_mesh(input_h_, input_positions_, o_.base_position_bits);
+  auto base = encode_base_mesh(input_h_, input_positions_, bits);
   if (!base) return base.error();
+  const bool same_order = !target_.empty() &&
+                          base->hierarchy.base_triangles == base_.hierarchy.base_triangles &&
+                          base->source_vertex == base_.source_vertex;
   base_ = std::move(base.value());
-  const SrHierarchy& h = base_.hierarchy;
-  target_.resize(h.total_vertex_count());
-  for (uint32_t v = 0; v < target_.size(); ++v)
-    target_[v] = input_positions_[base_.source_vertex[v]];
-  diagonal_ = bounding_box(target_).diagonal();
-  if (!(diagonal_ > 0)) return make_error(ErrorCode::kInvalidMesh, "the mesh has no extent");
-  seconds_.base = seconds_since(t);
+  if (!same_order) {
+    const SrHierarchy& h = base_.hierarchy;
+    srwave::detail::renew_fresh(target_, h.total_vertex_count());
+    target_.resize(h.total_vertex_count());
+    for (uint32_t v = 0; v < target_.size(); ++v)
+      target_[v] = input_positions_[base_.source_vertex[v]];
+    diagonal_ = bounding_box(target_).diagonal();
+    if (!(diagonal_ > 0)) return make_error(ErrorCode::kInvalidMesh, "the mesh has no extent");
+    layouts_.clear();  // prepare_patches again
+  }
+  seconds_.base += seconds_since(t);
+  return Ok{};
+}
 
-  // The coefficients are computed against the quantised base: the base error stays on the base
-  // vertices instead of spreading through every level.
-  t = Clock::now();
-  std::vector<Vec3d> coded = target_;
-  std::copy(base_.base_positions.begin(), base_.base_positions.end(), coded.begin());
+Status Encoder::prepare_patches() {
+  const SrHierarchy& h = base_.hierarchy;
+  const int levels = h.levels();
+  auto t = Clock::now();
+  std::vector<Vec3d>& global_detail = detail_;  // reused by prepare_coefficients
+  srwave::detail::renew_fresh(global_detail, target_.size());
+  global_detail.assign(target_.begin(), target_.end());
+  std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
   const Stencils global = build_stencils(h, Predictor::kButterfly);
-  std::vector<Vec3d> global_detail = coded;
   analyze(h, global, global_detail, {.threads = o_.threads});
   SegmentOptions so = o_.segment;
   if (so.level < 0) so.level = std::max(levels - 3, 0);
@@ -165,33 +177,56 @@ Status Encoder::prepare() {
       build_patch_transform(h, segmentation_.level, segmentation_.face_patch, o_.border);
   if (!transform) return transform.error();
   transform_ = std::move(transform.value());
-  seconds_.segment = seconds_since(t);
+  layouts_ = stream_layouts(h, transform_);
+  const uint32_t first = h.vertex_count[0];
+  srwave::detail::renew_fresh(slot_, h.total_vertex_count() - first);
+  slot_.resize(h.total_vertex_count() - first);
+  stream_offset_.assign(1, 0);
+  for (const StreamLayout& layout : layouts_) {
+    const size_t offset = stream_offset_.back();
+    for (size_t k = 0; k < layout.vertices.size(); ++k)
+      slot_[layout.vertices[k] - first] = static_cast<uint32_t>(offset + k);
+    stream_offset_.push_back(offset + layout.vertices.size());
+  }
+  seconds_.segment += seconds_since(t);
+  return Ok{};
+}
 
-  t = Clock::now();
-  detail_ = std::move(coded);
+// The coefficients are computed against the quantised base: the base error stays on the base
+// vertices instead of spreading through every level.
+void Encoder::prepare_coefficients() {
+  const SrHierarchy& h = base_.hierarchy;
+  const int levels = h.levels();
+  const auto t = Clock::now();
+  srwave::detail::renew_fresh(detail_, target_.size());
+  detail_.assign(target_.begin(), target_.end());
+  std::copy(base_.base_positions.begin(), base_.base_positions.end(), detail_.begin());
   analyze(h, transform_.stencils, detail_, {.threads = o_.threads});
+  weights_.clear();
   for (int j = 1; j <= levels; ++j)
     weights_.push_back(static_cast<float>(std::sqrt(butterfly_synthesis_gain(levels - j))));
   step_ = diagonal_ / std::ldexp(1.0, o_.quantization_bits);
   closed_loop();
-  seconds_.analyze = seconds_since(t);
-  return Ok{};
+  seconds_.analyze += seconds_since(t);
 }
 
 // Frames from the full-rate reconstruction, level by level: what the decoder of the whole
 // stream computes, so at full rate both sides use the same frames exactly.
 void Encoder::closed_loop() {
   const SrHierarchy& h = base_.hierarchy;
-  local_.assign(h.total_vertex_count(), Vec3d{0, 0, 0});
-  std::vector<Vec3d> data(h.total_vertex_count());
-  std::copy(base_.base_positions.begin(), base_.base_positions.end(), data.begin());
+  const uint32_t first = h.vertex_count[0];
+  srwave::detail::renew_fresh(local_, slot_.size());
+  local_.resize(slot_.size());
+  srwave::detail::renew_fresh(positions_, h.total_vertex_count());
+  positions_.resize(h.total_vertex_count());
+  std::copy(base_.base_positions.begin(), base_.base_positions.end(), positions_.begin());
   CodecFrames frames(h, transform_);
   const double q = step_;
-  reconstruct_levels(h, transform_.stencils, frames, data,
+  reconstruct_levels(h, transform_.stencils, frames, positions_,
                      [&](int j, uint32_t v, const LocalFrame& f) {
                        const double w = weights_[j - 1], inverse = 1.0 / w;
                        const Vec3d l = to_local(f, detail_[v]) * w;
-                       local_[v] = l;
+                       local_[slot_[v - first]] = l;
                        Vec3d deq;
                        for (int c = 0; c < 3; ++c) {
                          // The decoder's reconstruction of a fully decoded component
@@ -205,38 +240,101 @@ void Encoder::closed_loop() {
                      {.threads = o_.threads});
 }
 
-Status Encoder::entropy_code() {
+// The RD curve of a stream coded so far (truncation point bytes are bounds until it is
+// finished, `total` its length).
+RdCurve curve_of_points(const EncodedCoefficients& e, uint64_t total) {
+  RdCurve c;
+  c.bytes.push_back(0);
+  c.distortion.push_back(e.initial_distortion);
+  for (const TruncationPoint& t : e.truncation_points) {
+    c.bytes.push_back(std::max(c.bytes.back(), std::min<uint64_t>(t.bytes, total)));
+    c.distortion.push_back(t.distortion);
+  }
+  if (c.bytes.back() != total) {  // the whole stream is always a cut
+    c.bytes.push_back(total);
+    c.distortion.push_back(c.distortion.back());
+  }
+  return c;
+}
+
+// Codes the streams plane by plane, all together, and stops (under a budget) once the budget's
+// allocation ends at least one whole plane before the end of every stream still open: the
+// passes after that cannot be taken (the weights make a plane's passes worth about the same per
+// byte in every stream, and later passes of a stream are worth less than earlier ones).
+Status Encoder::entropy_code(uint64_t max_bytes) {
   auto t = Clock::now();
-  layouts_ = stream_layouts(base_.hierarchy, transform_);
-  streams_.resize(layouts_.size());
-  std::vector<std::optional<Error>> errors(layouts_.size());
-  tbb::parallel_for(size_t{0}, layouts_.size(), [&](size_t s) {
-    const StreamLayout& layout = layouts_[s];
-    std::vector<Vec3d> coefficients(layout.vertices.size());
-    for (size_t k = 0; k < coefficients.size(); ++k) coefficients[k] = local_[layout.vertices[k]];
-    auto encoded = encode_coefficients(layout.tree, coefficients, {step_, 0.0});
-    if (!encoded) {
-      errors[s] = encoded.error();
-      return;
-    }
-    streams_[s].layout = &layout;
-    streams_[s].encoded = std::move(encoded.value());
-    streams_[s].curve = curve_of(streams_[s].encoded);
+  const size_t n = layouts_.size();
+  std::vector<StreamEncoder> coders(n);
+  std::vector<std::optional<Error>> errors(n);
+  tbb::parallel_for(size_t{0}, n, [&](size_t s) {
+    const std::span<const Vec3d> coefficients(local_.data() + stream_offset_[s],
+                                              layouts_[s].vertices.size());
+    const Status started = coders[s].start(layouts_[s].tree, coefficients, {step_, 0.0});
+    if (!started) errors[s] = started.error();
   });
   for (auto& e : errors)
     if (e)
       return make_error(e->code, e->code == ErrorCode::kLimit
                                      ? e->message + " (lower --quantization-bits)"
                                      : e->message);
-  seconds_.entropy = seconds_since(t);
+  // planes[s]: planes to code for stream s in this round.
+  auto code = [&](const std::vector<int>& planes) {
+    tbb::parallel_for(size_t{0}, n, [&](size_t s) {
+      for (int k = 0; k < planes[s] && coders[s].next_plane() >= 0; ++k) coders[s].code_plane();
+    });
+  };
+  std::vector<int> planes(n, 0);
+  if (max_bytes == UINT64_MAX) {
+    planes.assign(n, 64);
+    code(planes);
+  } else {
+    int top = -1;
+    for (const StreamEncoder& c : coders) top = std::max(top, c.next_plane());
+    for (int p = top; p >= 0; --p) {
+      uint64_t total = 0;
+      for (size_t s = 0; s < n; ++s) {
+        planes[s] = coders[s].next_plane() == p;
+        total += coders[s].bytes_bound();
+      }
+      if (total >= max_bytes) break;
+      code(planes);
+    }
+    const uint64_t fixed = fixed_bytes() + n * (kChunkIndex + 2);
+    const uint64_t budget = max_bytes > fixed ? max_bytes - fixed : 0;
+    for (;;) {
+      std::vector<RdCurve> curves(n);
+      for (size_t s = 0; s < n; ++s)
+        curves[s] = curve_of_points(coders[s].coded(), coders[s].bytes_bound());
+      const Allocation a = allocate(curves, budget);
+      bool more = false;
+      for (uint32_t s = 0; s < n; ++s) {
+        // The bytes at the end of the last plane but one (2 truncation points a plane).
+        const auto& points = coders[s].coded().truncation_points;
+        const uint64_t margin = points.size() >= 3 ? points[points.size() - 3].bytes : 0;
+        planes[s] = coders[s].next_plane() >= 0 && a.stream_bytes(curves, s) > margin;
+        more = more || planes[s];
+      }
+      if (!more) break;
+      code(planes);
+    }
+  }
+  streams_.assign(n, {});
+  tbb::parallel_for(size_t{0}, n, [&](size_t s) {
+    streams_[s].layout = &layouts_[s];
+    streams_[s].encoded = coders[s].finish();
+    streams_[s].curve = curve_of_points(streams_[s].encoded, streams_[s].encoded.bytes.size());
+  });
+  seconds_.entropy += seconds_since(t);
   return Ok{};
 }
 
-std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) const {
+std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
   std::vector<std::span<const uint8_t>> bytes(streams_.size());
   for (size_t s = 0; s < streams_.size(); ++s)
     bytes[s] = std::span<const uint8_t>(streams_[s].encoded.bytes).first(keep[s]);
-  std::vector<Vec3d> local(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
+  // The analysis output is not needed any more: its memory holds the decoded coefficients.
+  std::vector<Vec3d>& local = detail_;
+  local.assign(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
   // Streams written by this encoder always decode.
   (void)decode_streams(layouts_, bytes, {step_, 0.0}, local);
   return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
@@ -245,11 +343,14 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) c
 
 // Cuts the streams for `budget` bytes of file (UINT64_MAX: all), lays them out in layers and
 // writes the container. Fills `out`'s figures when given.
+uint64_t Encoder::fixed_bytes() const {
+  return kContainerFixed + 3 * kChunkIndex + header_.size() + base_.bytes.size() +
+         segmentation_bytes_.size() + (o_.rd_table ? kChunkIndex + 2 * layouts_.size() : 0);
+}
+
 Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
   const bool table = o_.rd_table;
-  const uint64_t fixed = kContainerFixed + 3 * kChunkIndex + header_.size() + base_.bytes.size() +
-                         segmentation_bytes_.size() +
-                         (table ? kChunkIndex + 2 * streams_.size() : 0);
+  const uint64_t fixed = fixed_bytes();
   const uint64_t per_part = kChunkIndex + (table ? 2 : 0);
   if (budget != UINT64_MAX && budget < fixed + per_part)
     return make_error(ErrorCode::kInvalidArgument,
@@ -338,13 +439,18 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
   }
 }
 
-Result<EncodedMesh> Encoder::run() {
-  const auto start = Clock::now();
-  SRWAVE_TRY(validate(input_h_, input_positions_, o_));
-  SRWAVE_TRY(prepare());
-  SRWAVE_TRY(entropy_code());
-  const SrHierarchy& h = base_.hierarchy;
+int Encoder::choose_base_bits(uint64_t budget) const {
+  std::vector<RdCurve> curves;
+  for (const CodedStream& s : streams_) curves.push_back(s.curve);
+  const uint64_t fixed = fixed_bytes() + streams_.size() * (kChunkIndex + 2);
+  const uint64_t coefficients =
+      budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
+  return choose_base_position_bits(input_h_, input_positions_, curves,
+                                   allocate(curves, coefficients), base_.position_bits);
+}
 
+void Encoder::write_fixed_chunks() {
+  const SrHierarchy& h = base_.hierarchy;
   CodecHeader header;
   header.levels = h.levels();
   header.border = o_.border;
@@ -361,39 +467,76 @@ Result<EncodedMesh> Encoder::run() {
   segmentation_bytes_ = write_segmentation({segmentation_.patch_count(), segmentation_.clusters,
                                             segmentation_.patch_cluster, segmentation_.face_patch},
                                            header.base_faces);
+}
+
+// Everything that depends on the quantised base: coefficients, streams, fixed chunks.
+Status Encoder::encode_coefficient_streams(int bits, uint64_t max_bytes) {
+  SRWAVE_TRY(prepare_base(bits));
+  if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
+  prepare_coefficients();
+  write_fixed_chunks();
+  SRWAVE_TRY(entropy_code(max_bytes));
+  return Ok{};
+}
+
+// Smallest budget whose reconstruction reaches the target PSNR: bisection on the measured PSNR,
+// which grows with the budget up to the noise of single refinement bits.
+Result<uint64_t> Encoder::psnr_budget(EncodedMesh* out) {
+  auto full = assemble(UINT64_MAX, out);
+  if (!full) return full.error();
+  const double best = psnr_of(out->reconstruction, target_, diagonal_);
+  if (best < o_.target_psnr)
+    return make_error(ErrorCode::kInvalidArgument,
+                      fmt::format("a PSNR of {:.2f} dB is above the {:.2f} dB the quantisation "
+                                  "floor allows (raise --quantization-bits)",
+                                  o_.target_psnr, best));
+  uint64_t lo = 0, hi = full->size();
+  while (hi - lo > std::max<uint64_t>(16, hi / 256)) {
+    const uint64_t mid = lo + (hi - lo) / 2;
+    auto trial = assemble(mid, out);
+    if (trial && psnr_of(out->reconstruction, target_, diagonal_) >= o_.target_psnr)
+      hi = mid;
+    else
+      lo = mid;
+  }
+  return hi;
+}
+
+Result<EncodedMesh> Encoder::run() {
+  const auto start = Clock::now();
+  SRWAVE_TRY(validate(input_h_, input_positions_, o_));
+  const bool automatic = o_.base_position_bits == 0;
+  // Streams past the file's budget are never used (a PSNR target needs them whole).
+  const uint64_t stream_limit = o_.max_bytes ? o_.max_bytes : UINT64_MAX;
+  const int guess = !automatic ? o_.base_position_bits
+                               : (o_.max_bytes || o_.target_psnr > 0 ? kGuessBudgeted : kGuessFull);
+  SRWAVE_TRY(encode_coefficient_streams(guess, stream_limit));
 
   const auto t = Clock::now();
   EncodedMesh out;
   uint64_t budget = o_.max_bytes ? o_.max_bytes : UINT64_MAX;
-  if (o_.target_psnr > 0) {
-    // Bisection on the budget with the reconstruction's measured PSNR: PSNR grows with the
-    // budget up to the noise of single refinement bits.
-    auto full = assemble(UINT64_MAX, &out);
-    if (!full) return full.error();
-    const double best = psnr_of(out.reconstruction, target_, diagonal_);
-    if (best < o_.target_psnr)
-      return make_error(ErrorCode::kInvalidArgument,
-                        fmt::format("a PSNR of {:.2f} dB is above the {:.2f} dB the quantisation "
-                                    "floor allows (raise --quantization-bits)",
-                                    o_.target_psnr, best));
-    uint64_t lo = 0, hi = full->size();
-    while (hi - lo > std::max<uint64_t>(16, hi / 256)) {
-      const uint64_t mid = lo + (hi - lo) / 2;
-      auto trial = assemble(mid, &out);
-      if (trial && psnr_of(out.reconstruction, target_, diagonal_) >= o_.target_psnr)
-        hi = mid;
-      else
-        lo = mid;
+  auto find_budget = [&]() -> Status {
+    if (o_.target_psnr <= 0) return Ok{};
+    auto b = psnr_budget(&out);
+    if (!b) return b.error();
+    budget = *b;
+    return Ok{};
+  };
+  SRWAVE_TRY(find_budget());
+  if (automatic) {
+    const int bits = choose_base_bits(budget);
+    if (bits != base_.position_bits) {
+      SRWAVE_TRY(encode_coefficient_streams(bits, stream_limit));
+      SRWAVE_TRY(find_budget());
     }
-    budget = hi;
   }
   auto file = assemble(budget, &out);
   if (!file) return file.error();
   seconds_.allocate = seconds_since(t);
   out.file = std::move(file.value());
-  out.hierarchy = h;
-  out.sr_positions = target_;
-  out.input_vertex = base_.source_vertex;
+  out.hierarchy = std::move(base_.hierarchy);
+  out.sr_positions = std::move(target_);
+  out.input_vertex = std::move(base_.source_vertex);
   out.patch_count = segmentation_.patch_count();
   out.segmentation_level = segmentation_.level;
   out.step = step_;
@@ -408,36 +551,7 @@ Result<EncodedMesh> Encoder::run() {
 Result<EncodedMesh> encode_mesh(const SrHierarchy& hierarchy, std::span<const Vec3d> positions,
                                 const EncodeOptions& options) {
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  return arena.execute([&]() -> Result<EncodedMesh> {
-    const bool budgeted = options.max_bytes || options.target_psnr > 0;
-    if (options.base_position_bits > 0 || !budgeted) {
-      EncodeOptions o = options;
-      if (o.base_position_bits == 0) o.base_position_bits = kDefaultBasePositionBits;
-      return Encoder(hierarchy, positions, o).run();
-    }
-    // Under a budget the base quantisation error is not absorbed by the (truncated) details:
-    // it spreads through every level. Coarser bases leave more bytes for coefficients; the best
-    // trade-off depends on the mesh and the rate, so try a few and keep the best file.
-    std::optional<EncodedMesh> best;
-    std::optional<Error> first_error;
-    double best_score = -INFINITY;
-    for (int bits : kBasePositionBitsCandidates) {
-      EncodeOptions o = options;
-      o.base_position_bits = bits;
-      auto e = Encoder(hierarchy, positions, o).run();
-      if (!e) {
-        if (!first_error) first_error = e.error();
-        continue;
-      }
-      const double score = options.target_psnr > 0
-                               ? -double(e->file.size())
-                               : psnr_of(e->reconstruction, e->sr_positions,
-                                         bounding_box(e->sr_positions).diagonal());
-      if (score > best_score) best_score = score, best = std::move(e.value());
-    }
-    if (!best) return *first_error;
-    return std::move(*best);
-  });
+  return arena.execute([&] { return Encoder(hierarchy, positions, options).run(); });
 }
 
 }  // namespace srwave

@@ -28,13 +28,19 @@ void reserve_fresh(std::vector<T>& v, size_t n) {
 #endif
 }
 
+// Room for n elements for a vector about to be refilled whole: kept as it is when it has the
+// room, else emptied first (no copy of contents about to be overwritten) and reserved fresh.
+template <class T>
+void renew_fresh(std::vector<T>& v, size_t n) {
+  if (v.capacity() >= n) return;
+  std::vector<T>().swap(v);
+  reserve_fresh(v, n);
+}
+
 // A vector of n copies of `value` in fresh memory.
 template <class T>
 void assign_fresh(std::vector<T>& v, size_t n, const T& value) {
-  if (v.capacity() < n) {
-    std::vector<T>().swap(v);
-    reserve_fresh(v, n);
-  }
+  renew_fresh(v, n);
   v.assign(n, value);
 }
 
