@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "remesh/remesh_internal.h"
 #include "shapes.h"
 #include "sr_test_util.h"
 #include "srwave/hierarchy.h"
@@ -62,6 +63,38 @@ TEST(Remesh, SphereIsNormalAndAccurate) {
       remesh_and_check(shapes::sphere(4), {.min_psnr = 75, .min_normal_share = 0.97});
   EXPECT_LE(r.report.base_vertices, kDefaultBaseVertices * 8);
   EXPECT_EQ(r.report.level_reports.size(), static_cast<size_t>(r.report.levels));
+}
+
+// The MAPS parameterisation built during the collapses: every input vertex lies over a base face
+// (base vertices at their own corner), near it, and the input drawn at its parameter points keeps
+// the orientation of the base faces it lies over (one-to-one, up to a few faces at base edges).
+TEST(RemeshMaps, EveryInputVertexLiesOverTheBase) {
+  const TriMesh input = shapes::sphere(4);
+  const size_t nv = input.positions.size();
+  auto bases = remesh_detail::build_base_complexes(input, {400, 100}, true);
+  ASSERT_TRUE(bases.ok()) << bases.error().message;
+  for (const remesh_detail::BaseComplex& b : *bases) {
+    ASSERT_EQ(b.param_face.size(), nv);
+    std::vector<Vec3d> at(nv);
+    for (size_t v = 0; v < nv; ++v) {
+      ASSERT_NE(b.param_face[v], kNoIndex);
+      const Vec3d& w = b.param_bary[v];
+      EXPECT_GE(std::min({w.x, w.y, w.z}), -1e-12);
+      EXPECT_NEAR(w.x + w.y + w.z, 1.0, 1e-9);
+      const Tri& t = b.mesh.triangles[b.param_face[v]];
+      at[v] = w.x * b.mesh.positions[t[0]] + w.y * b.mesh.positions[t[1]] +
+              w.z * b.mesh.positions[t[2]];
+      EXPECT_LT(norm(at[v] - input.positions[v]), 0.2) << "unit sphere: near its vertex";
+    }
+    for (size_t i = 0; i < b.input_vertex.size(); ++i)
+      EXPECT_EQ(norm(at[b.input_vertex[i]] - b.mesh.positions[i]), 0.0);
+    size_t reversed = 0;
+    for (const Tri& t : input.triangles) {
+      const Vec3d n = cross(at[t[1]] - at[t[0]], at[t[2]] - at[t[0]]);
+      reversed += dot(n, at[t[0]] + at[t[1]] + at[t[2]]) < 0;  // outward on the sphere
+    }
+    EXPECT_LE(reversed, input.triangles.size() / 100);
+  }
 }
 
 TEST(Remesh, TorusGenusOne) {
@@ -128,7 +161,7 @@ TEST(Remesh, ElephantSample) {
   auto m = read_mesh(testing::sample_mesh("elephant.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
   const RemeshResult r =
-      remesh_and_check(*m, {.min_psnr = 75, .min_normal_share = 0.97, .max_flipped = 2});
+      remesh_and_check(*m, {.min_psnr = 78, .min_normal_share = 0.95, .max_flipped = 0});
   EXPECT_GE(r.report.sr_vertices, 4 * r.report.input_vertices) << "default: >= 4x as dense";
   EXPECT_GE(r.report.levels, 3);
 }
@@ -136,8 +169,9 @@ TEST(Remesh, ElephantSample) {
 TEST(Remesh, FandiskSample) {
   auto m = read_mesh(testing::sample_mesh("fandisk.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
-  // Creases: the untangling pass leaves no face pointing against the input.
-  remesh_and_check(*m, {.min_psnr = 77, .min_normal_share = 0.97, .max_flipped = 0});
+  // Creases: the untangling pass leaves no face pointing against the input. Parameter points
+  // where the piercing leaves the vertex's part of the input: fewer normal coefficients.
+  remesh_and_check(*m, {.min_psnr = 77, .min_normal_share = 0.93, .max_flipped = 0});
 }
 
 TEST(Remesh, LionHeadSampleHasNoFlippedFaces) {
@@ -145,7 +179,7 @@ TEST(Remesh, LionHeadSampleHasNoFlippedFaces) {
   // untangling pass (docs/remesh.md).
   auto m = read_mesh(testing::sample_mesh("lion-head.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
-  remesh_and_check(*m, {.min_psnr = 80, .min_normal_share = 0.97, .max_flipped = 0});
+  remesh_and_check(*m, {.min_psnr = 88, .min_normal_share = 0.95, .max_flipped = 0});
 }
 
 TEST(RemeshCli, WritesAnSrMeshAndReportsJson) {

@@ -55,6 +55,11 @@ struct RemeshOptions {
   double base_tolerance = 0.004;
   // Piercing search along the normal: at most this many parent-edge lengths either side.
   double max_normal_distance = 1.0;
+  // A piercing is valid only where its parameter point (MAPS parameterisation of the input over
+  // the base) is within this many parent-edge lengths (in the parameter domain) of the new
+  // vertex's own: the hit belongs to the part of the input over the vertex, not to another sheet
+  // or a neighbour's feature. <= 0: no such check.
+  double param_radius = 2.0;
   // A triangle whose smallest angle falls below this (where the prediction's does not) is
   // repaired like a folded one.
   double min_angle_degrees = 1.0;

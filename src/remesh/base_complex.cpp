@@ -17,6 +17,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "maps.h"
 #include "remesh_internal.h"
 
 namespace srwave::remesh_detail {
@@ -88,10 +89,30 @@ class EndpointPlacement {
   SMS::LindstromTurk_placement<SurfaceMesh> optimal_;
 };
 
-// Keeps the input id of the surviving vertex and the vertex count for the stop predicate.
+// Keeps the input id of the surviving vertex, the vertex count for the stop predicate and the
+// MAPS parameterisation (the removed vertex's star, before the collapse).
 struct CollapseVisitor : SMS::Edge_collapse_visitor_base<SurfaceMesh> {
   SurfaceMesh::Property_map<VertexIndex, uint32_t>* input_id = nullptr;
   size_t* vertices = nullptr;
+  CollapseMap* map = nullptr;
+
+  template <class Profile>
+  void OnCollapsing(const Profile& profile, const boost::optional<Point>& placement) {
+    if (!placement) return;
+    const SurfaceMesh& m = profile.surface_mesh();
+    const bool keep0 = *placement == profile.p0();
+    const VertexIndex removed = keep0 ? profile.v1() : profile.v0();
+    const VertexIndex kept = keep0 ? profile.v0() : profile.v1();
+    std::vector<std::array<uint32_t, 3>> star;
+    for (HalfedgeIndex h : CGAL::halfedges_around_target(m.halfedge(removed), m)) {
+      if (m.is_border(h)) continue;
+      std::array<uint32_t, 3> t{};
+      int k = 0;
+      for (VertexIndex v : CGAL::vertices_around_face(h, m)) t[k++] = (*input_id)[v];
+      star.push_back(t);
+    }
+    map->collapse((*input_id)[removed], (*input_id)[kept], star);
+  }
 
   template <class Profile>
   void OnCollapsed(const Profile& profile, VertexIndex survivor) {
@@ -117,7 +138,8 @@ Vec3d face_normal(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
 // Flips edges whose flip raises the smaller of the two triangles' smallest angles, where the
 // two triangles are nearly coplanar (the flip then barely changes the surface) and the new
 // triangles face the same way. Valences stay >= 3.
-uint32_t improve_by_flips(SurfaceMesh& sm) {
+uint32_t improve_by_flips(SurfaceMesh& sm, CollapseMap* map) {
+  auto ids = sm.property_map<VertexIndex, uint32_t>("v:input").first;
   constexpr double kMaxDihedralCos = 0.94;  // about 20 degrees between the two face normals
   constexpr double kMinGain = 1e-3;         // radians; avoids flipping back and forth
   uint32_t flips = 0;
@@ -141,6 +163,7 @@ uint32_t improve_by_flips(SurfaceMesh& sm) {
       const double before = std::min(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
       const double after = std::min(min_angle(pa, pd, pc), min_angle(pd, pb, pc));
       if (after <= before + kMinGain) continue;
+      map->flip(ids[a], ids[b], ids[c], ids[d]);
       CGAL::Euler::flip_edge(h, sm);
       ++pass_flips;
     }
@@ -168,10 +191,12 @@ double min_angle(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
 namespace {
 
 // The current simplified mesh as a base complex (flips on a copy: the simplification goes on).
-BaseComplex snapshot(const SurfaceMesh& simplified, const TriMesh& input, bool flip_edges) {
+BaseComplex snapshot(const SurfaceMesh& simplified, const CollapseMap& collapsed,
+                     const TriMesh& input, bool flip_edges) {
   SurfaceMesh sm = simplified;
+  CollapseMap map = collapsed;
   BaseComplex base;
-  if (flip_edges) base.flips = improve_by_flips(sm);
+  if (flip_edges) base.flips = improve_by_flips(sm, &map);
   sm.collect_garbage();
   auto ids = sm.property_map<VertexIndex, uint32_t>("v:input").first;
   base.mesh.positions.reserve(sm.number_of_vertices());
@@ -185,6 +210,7 @@ BaseComplex snapshot(const SurfaceMesh& simplified, const TriMesh& input, bool f
     for (VertexIndex v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = uint32_t(v);
     base.mesh.triangles.push_back(t);
   }
+  map.extract(base.input_vertex, base.mesh.triangles, &base.param_face, &base.param_bary);
   return base;
 }
 
@@ -209,6 +235,8 @@ Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
   CollapseVisitor visitor;
   visitor.input_id = &input_id;
   visitor.vertices = &vertices;
+  CollapseMap map(input.positions);
+  visitor.map = &map;
   EndpointPlacement placement;
   std::vector<BaseComplex> bases;
   for (uint32_t target : targets) {
@@ -217,7 +245,7 @@ Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
                        CGAL::parameters::get_cost(SMS::LindstromTurk_cost<SurfaceMesh>())
                            .get_placement(placement)
                            .visitor(visitor));
-    bases.push_back(snapshot(sm, input, flip_edges));
+    bases.push_back(snapshot(sm, map, input, flip_edges));
   }
   return bases;
 }

@@ -453,6 +453,27 @@ bool flipped_against_input(const Vec3d& a, const Vec3d& b, const Vec3d& c, const
   return dot(n, m) < 0;
 }
 
+namespace {
+
+// The input point whose parameter point is q (a point of the base surface): the triangle of the
+// parameter mesh nearest to q, and the same barycentric coordinates on the input triangle.
+Vec3d input_point(const RefineInput& in, const Vec3d& q) {
+  const SurfaceIndex::Hit hit = in.param_index->closest(q);
+  const Tri& t = in.param_mesh->triangles[hit.face];
+  const Vec3d &a = in.param_mesh->positions[t[0]], &b = in.param_mesh->positions[t[1]],
+              &c = in.param_mesh->positions[t[2]];
+  const Vec3d n = cross(b - a, c - a);
+  const double area = squared_norm(n);
+  if (!(area > 0)) return in.input->positions[t[0]];
+  const double wb = dot(cross(hit.point - a, c - a), n) / area;
+  const double wc = dot(cross(b - a, hit.point - a), n) / area;
+  const double wa = 1 - wb - wc;
+  const std::vector<Vec3d>& p = in.input->positions;
+  return wa * p[t[0]] + wb * p[t[1]] + wc * p[t[2]];
+}
+
+}  // namespace
+
 Refined refine(const RefineInput& in) {
   const SrHierarchy& h = *in.hierarchy;
   const RemeshOptions& opt = *in.options;
@@ -462,6 +483,32 @@ Refined refine(const RefineInput& in) {
   x.assign(h.total_vertex_count(), Vec3d{});
   std::copy(in.base->positions.begin(), in.base->positions.end(), x.begin());
   const double min_angle_rad = opt.min_angle_degrees * std::numbers::pi / 180;
+  // Parameter points: the base vertices' positions, then parent-edge midpoints (dyadic points of
+  // the base triangles); the fallback of a vertex with no valid piercing is its input point.
+  const bool mapped = in.param_mesh && in.param_index && in.input;
+  std::vector<Vec3d> param(mapped ? x.size() : 0);
+  if (mapped) std::copy(in.base->positions.begin(), in.base->positions.end(), param.begin());
+  // With the parameterisation, the orientation repair's only step for new vertices is their
+  // parameter point (relaxation and midpoints lose features: lion-head 90.6 -> 80 dB); faces left
+  // flipped relax their older vertices in the parameter domain, then the untangling, then
+  // midpoints (docs/remesh.md).
+  const int odd_tries = mapped ? 1 : kRelaxRounds + 1;
+  // The parameter point of a point on the input (its closest input point's).
+  auto param_of = [&](const Vec3d& p) {
+    const SurfaceIndex::Hit hit = in.input_index->closest(p);
+    const Tri& t = in.input->triangles[hit.face];
+    const std::vector<Vec3d>& a = in.input->positions;
+    const Vec3d n = cross(a[t[1]] - a[t[0]], a[t[2]] - a[t[0]]);
+    const double area = squared_norm(n);
+    if (!(area > 0)) return in.param_mesh->positions[t[0]];
+    const double wb = dot(cross(hit.point - a[t[0]], a[t[2]] - a[t[0]]), n) / area;
+    const double wc = dot(cross(a[t[1]] - a[t[0]], hit.point - a[t[0]]), n) / area;
+    const std::vector<Vec3d>& q = in.param_mesh->positions;
+    return (1 - wb - wc) * q[t[0]] + wb * q[t[1]] + wc * q[t[2]];
+  };
+  auto fallback = [&](uint32_t v, const Vec3d& p) {
+    return mapped ? input_point(in, param[v]) : in.input_index->closest(p).point;
+  };
   double work_total = 0, work_done = 0;
   for (int j = 1; j <= h.levels(); ++j) work_total += h.odd_count(j);
 
@@ -489,6 +536,11 @@ Refined refine(const RefineInput& in) {
     s.closest.resize(s.count);
     s.has_closest.assign(s.count, 0);
     s.placement.assign(s.count, kPierced);
+    if (mapped)
+      for (uint32_t v = s.first; v < s.first + s.count; ++v) {
+        const auto& [a, b] = h.parent(v);
+        param[v] = 0.5 * (param[a] + param[b]);
+      }
     const std::vector<LocalFrame> frames = local_frames(h, j, x);
 
     // The (one or two) faces of level j - 1 on each parent edge, as base faces: the children of
@@ -501,32 +553,52 @@ Refined refine(const RefineInput& in) {
       (sd[0] == kNoIndex ? sd[0] : sd[1]) = (he / 3) >> shift;
     }
 
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, s.count, 1024),
-                      [&](const tbb::blocked_range<uint32_t>& r) {
-                        for (uint32_t i = r.begin(); i < r.end(); ++i) {
-                          const Vec3d& p = s.predicted[i];
-                          const Vec3d& n = frames[i].normal;
-                          const auto& [a, b] = h.parent(s.first + i);
-                          const double reach = opt.max_normal_distance * norm(x[b] - x[a]);
-                          const uint32_t ba = side[i][0];
-                          const uint32_t bb = side[i][1] == kNoIndex ? ba : side[i][1];
-                          double t = 0;
-                          if (squared_norm(n) > 0 && in.piercing->pierce(p, n, reach, ba, bb, &t)) {
-                            x[s.first + i] = p + t * n;
-                          } else {
-                            s.placement[i] = kClosest;
-                            s.closest[i] = in.input_index->closest(p).point;
-                            s.has_closest[i] = 1;
-                            x[s.first + i] = s.closest[i];
-                          }
-                        }
-                      });
+    tbb::parallel_for(
+        tbb::blocked_range<uint32_t>(0, s.count, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+          for (uint32_t i = r.begin(); i < r.end(); ++i) {
+            const Vec3d& p = s.predicted[i];
+            const Vec3d& n = frames[i].normal;
+            const auto& [a, b] = h.parent(s.first + i);
+            const double reach = opt.max_normal_distance * norm(x[b] - x[a]);
+            const uint32_t ba = side[i][0];
+            const uint32_t bb = side[i][1] == kNoIndex ? ba : side[i][1];
+            double t = 0;
+            const Vec3d* q = mapped ? &param[s.first + i] : nullptr;
+            const double q_radius = mapped ? opt.param_radius * norm(param[b] - param[a]) : 0;
+            if (squared_norm(n) > 0 && in.piercing->pierce(p, n, reach, ba, bb, &t, q, q_radius)) {
+              x[s.first + i] = p + t * n;
+            } else {
+              s.placement[i] = kClosest;
+              s.closest[i] = fallback(s.first + i, p);
+              s.has_closest[i] = 1;
+              x[s.first + i] = s.closest[i];
+            }
+          }
+        });
 
     // Fold repair: every round steps the new vertices of the bad faces one placement back; after
     // a few rounds straight to the midpoint, where a face cannot be bad (it is its parent, halved).
     const std::vector<Tri> faces = level_triangles(h, j), parents = level_triangles(h, j - 1);
     for (int round = 0; round < 16; ++round) {
-      const std::vector<uint32_t> bad = bad_faces(faces, parents, x, min_angle_rad);
+      std::vector<uint32_t> bad = bad_faces(faces, parents, x, min_angle_rad);
+      if (mapped) {
+        // A child turning by more than 90 degrees from its parent is what a feature the
+        // parent cuts through needs: only faces pointing against the input, or slivers, are bad.
+        std::vector<uint8_t> keep(bad.size(), 1);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, bad.size(), 256),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                            for (size_t k = r.begin(); k < r.end(); ++k) {
+                              const Tri& t = faces[bad[k]];
+                              const Vec3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
+                              keep[k] = min_angle(a, b, c) < min_angle_rad ||
+                                        flipped_against_input(a, b, c, *in.input, *in.input_index);
+                            }
+                          });
+        size_t n = 0;
+        for (size_t k = 0; k < bad.size(); ++k)
+          if (keep[k]) bad[n++] = bad[k];
+        bad.resize(n);
+      }
       if (bad.empty()) break;
       std::vector<uint32_t> touched;
       for (uint32_t f : bad)
@@ -539,7 +611,7 @@ Refined refine(const RefineInput& in) {
         if (pl == kMidpoint) continue;
         pl = round >= 2 ? uint8_t{kMidpoint} : static_cast<uint8_t>(pl + 1);
         if (pl == kClosest) {
-          if (!s.has_closest[i]) s.closest[i] = in.input_index->closest(s.predicted[i]).point;
+          if (!s.has_closest[i]) s.closest[i] = fallback(s.first + i, s.predicted[i]);
           s.has_closest[i] = 1;
           x[s.first + i] = s.closest[i];
         } else {
@@ -592,9 +664,9 @@ Refined refine(const RefineInput& in) {
           if (bad[k]) {
             bool odd_left = false;
             for (uint32_t v : faces[candidates[k]])
-              if (v >= s.first && tries[v - s.first] <= kRelaxRounds) {
+              if (v >= s.first && tries[v - s.first] < odd_tries) {
                 touched.push_back(v - s.first);
-                odd_left = odd_left || tries[v - s.first] < kRelaxRounds;
+                odd_left = odd_left || tries[v - s.first] + 1 < odd_tries;
               }
             // Its new vertices are out of tries (or it has none) and it is flipped: the parent
             // level is tangled there; relax its older vertices too (their coefficients and the
@@ -619,8 +691,12 @@ Refined refine(const RefineInput& in) {
                   double weight = 0;
                   for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o)
                     for (uint32_t u : faces[around.face[o]])
-                      if (u != v) sum = sum + x[u], weight += 1;
+                      if (u != v) sum = sum + (mapped ? param_of(x[u]) : x[u]), weight += 1;
                   const Vec3d mean = (1.0 / weight) * sum;
+                  if (mapped) {  // relaxed in the parameter domain: stays on its sheet
+                    moved_to[k] = input_point(in, mean);
+                    continue;
+                  }
                   const Vec3d q = in.input_index->closest(mean).point;
                   // A projection that jumps (to another sheet of a thin part)
                   // is refused: the vertex stays.
@@ -640,26 +716,28 @@ Refined refine(const RefineInput& in) {
           }
         }
         std::vector<Vec3d> next(touched.size());
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, touched.size(), 256),
-                          [&](const tbb::blocked_range<size_t>& r) {
-                            for (size_t k = r.begin(); k < r.end(); ++k) {
-                              const uint32_t i = touched[k], v = s.first + i;
-                              const auto& [a, b] = h.parent(v);
-                              const Vec3d mid = 0.5 * (x[a] + x[b]);
-                              if (tries[i] == 0) {
-                                next[k] = in.input_index->closest(mid).point;
-                              } else if (tries[i] < kRelaxRounds) {
-                                Vec3d sum{};
-                                double weight = 0;
-                                for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o)
-                                  for (uint32_t u : faces[around.face[o]])
-                                    if (u != v) sum = sum + x[u], weight += 1;
-                                next[k] = in.input_index->closest((1.0 / weight) * sum).point;
-                              } else {
-                                next[k] = mid;
-                              }
-                            }
-                          });
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, touched.size(), 256),
+            [&](const tbb::blocked_range<size_t>& r) {
+              for (size_t k = r.begin(); k < r.end(); ++k) {
+                const uint32_t i = touched[k], v = s.first + i;
+                const auto& [a, b] = h.parent(v);
+                const Vec3d mid = 0.5 * (x[a] + x[b]);
+                if (tries[i] == 0) {
+                  next[k] = mapped ? input_point(in, param[v]) : in.input_index->closest(mid).point;
+                } else if (tries[i] < kRelaxRounds) {
+                  Vec3d sum{};
+                  double weight = 0;
+                  for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o)
+                    for (uint32_t u : faces[around.face[o]])
+                      if (u != v) sum = sum + (mapped ? param_of(x[u]) : x[u]), weight += 1;
+                  next[k] = mapped ? input_point(in, (1.0 / weight) * sum)
+                                   : in.input_index->closest((1.0 / weight) * sum).point;
+                } else {
+                  next[k] = mid;
+                }
+              }
+            });
         candidates.swap(candidates_next);
         candidates_next.clear();
         for (size_t k = 0; k < touched.size(); ++k) {
@@ -732,6 +810,36 @@ Refined refine(const RefineInput& in) {
       }
       for (uint32_t v : untangled)
         if (v >= s.first) s.placement[v - s.first] = kRelaxed;
+      // What the untangling left: the new vertices of faces still pointing against the input
+      // (or slivers) go to their parent edges' midpoints, where a child of a face that agrees
+      // with the input agrees too (the repair above uses parameter points only, which keeps
+      // features; this last step touches a handful of vertices).
+      for (int round = 0; round < (mapped ? 8 : 0); ++round) {
+        std::vector<uint32_t> to_mid;
+        for (uint32_t f = 0; f < faces.size(); ++f) {
+          const Tri& t = faces[f];
+          const Tri& pt = parents[f / 4];
+          if (!flip[f] && !(min_angle(x[t[0]], x[t[1]], x[t[2]]) < min_angle_rad &&
+                            min_angle(x[pt[0]], x[pt[1]], x[pt[2]]) >= min_angle_rad))
+            continue;
+          for (uint32_t v : t)
+            if (v >= s.first && s.placement[v - s.first] != kMidpoint) to_mid.push_back(v);
+        }
+        if (to_mid.empty()) break;
+        std::sort(to_mid.begin(), to_mid.end());
+        to_mid.erase(std::unique(to_mid.begin(), to_mid.end()), to_mid.end());
+        for (uint32_t v : to_mid) {
+          const auto& [a, b] = h.parent(v);
+          x[v] = 0.5 * (x[a] + x[b]);
+          s.placement[v - s.first] = kMidpoint;
+        }
+        for (uint32_t v : to_mid)
+          for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o) {
+            const Tri& t = faces[around.face[o]];
+            flip[around.face[o]] =
+                flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
+          }
+      }
       if (j == h.levels())
         out.finest_flipped = static_cast<size_t>(std::count(flip.begin(), flip.end(), 1));
     }

@@ -40,12 +40,16 @@ struct PiercingIndex::Impl {
   const Regions* regions = nullptr;
   const SurfaceIndex* input_index = nullptr;  // the segment queries
   std::vector<Vec3d> a, normal;               // per input face, for the exact line parameter
+  const TriMesh* input = nullptr;
+  const TriMesh* param_mesh = nullptr;
 };
 
 PiercingIndex::PiercingIndex(const TriMesh& input, const Regions& regions,
-                             const SurfaceIndex& input_index)
+                             const SurfaceIndex& input_index, const TriMesh* param_mesh)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  m.input = &input;
+  m.param_mesh = param_mesh;
   m.regions = &regions;
   m.input_index = &input_index;
   m.a.resize(input.triangles.size());
@@ -60,8 +64,31 @@ PiercingIndex::PiercingIndex(const TriMesh& input, const Regions& regions,
 
 PiercingIndex::~PiercingIndex() = default;
 
+namespace {
+
+// Whether the parameter point of `hit` (on input face f) is within `radius` of `param`: the hit
+// then lies in the part of the input that maps near the vertex, not on another sheet or a
+// feature that belongs to a neighbouring vertex (Normal meshes' parameter-domain check).
+bool near_in_parameter(const PiercingIndex::Impl& m, uint32_t f, const Vec3d& hit,
+                       const Vec3d& param, double radius) {
+  const Tri& t = m.input->triangles[f];
+  const Vec3d &a = m.input->positions[t[0]], &b = m.input->positions[t[1]],
+              &c = m.input->positions[t[2]];
+  const Vec3d n = cross(b - a, c - a);
+  const double area = squared_norm(n);
+  if (!(area > 0)) return false;
+  const double wb = dot(cross(hit - a, c - a), n) / area;
+  const double wc = dot(cross(b - a, hit - a), n) / area;
+  const std::vector<Vec3d>& q = m.param_mesh->positions;
+  const Vec3d at = (1 - wb - wc) * q[t[0]] + wb * q[t[1]] + wc * q[t[2]];
+  return squared_norm(at - param) <= radius * radius;
+}
+
+}  // namespace
+
 bool PiercingIndex::pierce(const Vec3d& p, const Vec3d& n, double reach, uint32_t base_a,
-                           uint32_t base_b, double* t_out) const {
+                           uint32_t base_b, double* t_out, const Vec3d* param,
+                           double param_radius) const {
   const Impl& m = *impl_;
   // The usual handful of hits, on the stack.
   uint32_t hits[64];
@@ -79,6 +106,9 @@ bool PiercingIndex::pierce(const Vec3d& p, const Vec3d& n, double reach, uint32_
     // Line-plane parameter: the hit is inside the triangle (the tree said so, up to rounding).
     const double t = dot(m.normal[f], m.a[f] - p) / dot(m.normal[f], n);
     if (!std::isfinite(t) || std::abs(t) > reach) continue;
+    if (param && m.param_mesh && param_radius > 0 &&
+        !near_in_parameter(m, f, p + t * n, *param, param_radius))
+      continue;
     if (!found || std::abs(t) < std::abs(best)) best = t, found = true;
   }
   if (found) *t_out = best;

@@ -191,6 +191,8 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
     if (rep.base_error <= opt.base_tolerance && flipped == 0) break;
   }
   result.base = std::move((*bases)[chosen].mesh);
+  const std::vector<uint32_t> param_face = std::move((*bases)[chosen].param_face);
+  const std::vector<Vec3d> param_bary = std::move((*bases)[chosen].param_bary);
   rep.base_vertices = static_cast<uint32_t>(result.base.positions.size());
   rep.base_faces = static_cast<uint32_t>(result.base.triangles.size());
   rep.base_flips = (*bases)[chosen].flips;
@@ -205,9 +207,27 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
   t = Clock::now();
   auto base_index = SurfaceIndex::build(result.base, "base complex");
   if (!base_index) return base_index.error();
+  // The input drawn on the base by the MAPS parameterisation: its faces' centroids give the
+  // regions, its index the parameter -> input map. Vertices it lost: their projection.
+  TriMesh param_mesh;
+  param_mesh.triangles = input.triangles;
+  param_mesh.positions.resize(nv);
+  for (uint32_t v = 0; v < nv; ++v) {
+    const uint32_t f = param_face.empty() ? kNoIndex : param_face[v];
+    if (f == kNoIndex) {
+      param_mesh.positions[v] = base_index->closest(input.positions[v]).point;
+      continue;
+    }
+    const Tri& t = result.base.triangles[f];
+    const Vec3d& w = param_bary[v];
+    param_mesh.positions[v] = w.x * result.base.positions[t[0]] +
+                              w.y * result.base.positions[t[1]] + w.z * result.base.positions[t[2]];
+  }
+  auto param_index = SurfaceIndex::build(param_mesh, "parameter mesh");
   const remesh_detail::Regions regions =
-      remesh_detail::assign_regions(input, result.base, *base_index);
-  const remesh_detail::PiercingIndex piercing(input, regions, *input_index);
+      remesh_detail::assign_regions(param_mesh, result.base, *base_index);
+  const remesh_detail::PiercingIndex piercing(input, regions, *input_index,
+                                              param_index ? &param_mesh : nullptr);
   rep.seconds.regions = seconds_since(t);
 
   progress("refine", 0.2);
@@ -219,6 +239,10 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
   in.input_index = &*input_index;
   in.input = &input;
   in.options = &opt;
+  if (param_index) {
+    in.param_mesh = &param_mesh;
+    in.param_index = &*param_index;
+  }
   in.progress = [&](double f) { progress("refine", 0.2 + 0.6 * f); };
   remesh_detail::Refined refined = remesh_detail::refine(in);
   result.positions = std::move(refined.positions);

@@ -32,6 +32,10 @@ struct BaseComplex {
   TriMesh mesh;                        // its positions are input positions
   std::vector<uint32_t> input_vertex;  // the input vertex each base vertex is
   uint32_t flips = 0;
+  // MAPS parameterisation: per input vertex, the base face it lies over (kNoIndex if lost) and
+  // its barycentric coordinates there (corner order of that face).
+  std::vector<uint32_t> param_face;
+  std::vector<Vec3d> param_bary;
 };
 
 // Topology-preserving half-edge collapses down to each of `targets` (decreasing vertex counts) in
@@ -57,15 +61,19 @@ Regions assign_regions(const TriMesh& input, const TriMesh& base, const SurfaceI
 // Line queries on the input surface, through the input's SurfaceIndex (read-only, thread-safe).
 class PiercingIndex {
  public:
-  PiercingIndex(const TriMesh& input, const Regions& regions, const SurfaceIndex& input_index);
+  // `param_mesh` (may be null): the input drawn on the base by the parameterisation.
+  PiercingIndex(const TriMesh& input, const Regions& regions, const SurfaceIndex& input_index,
+                const TriMesh* param_mesh = nullptr);
   ~PiercingIndex();
   // The piercing of the line p + t n nearest to p with |t| <= reach, on an input face that faces
-  // along n and lies in the allowed regions of base faces base_a and base_b.
+  // along n and lies in the allowed regions of base faces base_a and base_b; with a parameter
+  // mesh, also with its parameter point within param_radius of `param` (the vertex's own).
   bool pierce(const Vec3d& p, const Vec3d& n, double reach, uint32_t base_a, uint32_t base_b,
-              double* t) const;
+              double* t, const Vec3d* param = nullptr, double param_radius = 0) const;
+
+  struct Impl;
 
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
@@ -76,6 +84,10 @@ struct RefineInput {
   const SurfaceIndex* input_index = nullptr;
   const TriMesh* input = nullptr;
   const RemeshOptions* options = nullptr;
+  // The input drawn on the base by the parameterisation (input triangles, each vertex at its
+  // parameter point) and its index; null: closest input points instead of parameter points.
+  const TriMesh* param_mesh = nullptr;
+  const SurfaceIndex* param_index = nullptr;
   std::function<void(double)> progress;  // fraction of the refinement done
 };
 struct Refined {
