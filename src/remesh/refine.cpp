@@ -16,6 +16,7 @@
 #include <tbb/parallel_for.h>
 
 #include <atomic>
+#include <cmath>
 #include <limits>
 #include <numbers>
 #include <optional>
@@ -43,6 +44,9 @@ struct LevelState {
 constexpr int kRelaxRounds = 6;  // tries 1 .. kRelaxRounds - 1 relax; then the midpoint
 constexpr int kOrientationRounds = kRelaxRounds + 4;
 constexpr int kUntangleRounds = 16;
+// Levels placed and repaired with the parameterisation's points (the finer ones as without it):
+// armadillo --levels 5 left 131-326 faces flipped with it on levels 4-5, 9 without.
+constexpr int kMapLevels = 3;
 
 bool is_bad(const Tri& t, const Tri& pt, const std::vector<Vec3d>& x, double min_angle_rad) {
   const Vec3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
@@ -492,7 +496,6 @@ Refined refine(const RefineInput& in) {
   // parameter point (relaxation and midpoints lose features: lion-head 90.6 -> 80 dB); faces left
   // flipped relax their older vertices in the parameter domain, then the untangling, then
   // midpoints (docs/remesh.md).
-  const int odd_tries = mapped ? 1 : kRelaxRounds + 1;
   // The parameter point of a point on the input (its closest input point's).
   auto param_of = [&](const Vec3d& p) {
     const SurfaceIndex::Hit hit = in.input_index->closest(p);
@@ -506,8 +509,9 @@ Refined refine(const RefineInput& in) {
     const std::vector<Vec3d>& q = in.param_mesh->positions;
     return (1 - wb - wc) * q[t[0]] + wb * q[t[1]] + wc * q[t[2]];
   };
+  bool level_mapped = mapped;
   auto fallback = [&](uint32_t v, const Vec3d& p) {
-    return mapped ? input_point(in, param[v]) : in.input_index->closest(p).point;
+    return level_mapped ? input_point(in, param[v]) : in.input_index->closest(p).point;
   };
   double work_total = 0, work_done = 0;
   for (int j = 1; j <= h.levels(); ++j) work_total += h.odd_count(j);
@@ -536,6 +540,10 @@ Refined refine(const RefineInput& in) {
     s.closest.resize(s.count);
     s.has_closest.assign(s.count, 0);
     s.placement.assign(s.count, kPierced);
+    // Levels beyond kMapLevels (their parent edges are shorter than the parameterisation's own
+    // distortion, --levels 5) repair as without it: closest points, relaxation, midpoints.
+    level_mapped = mapped && j <= kMapLevels;
+    const int odd_tries = level_mapped ? 1 : kRelaxRounds + 1;
     if (mapped)
       for (uint32_t v = s.first; v < s.first + s.count; ++v) {
         const auto& [a, b] = h.parent(v);
@@ -563,7 +571,7 @@ Refined refine(const RefineInput& in) {
             const uint32_t ba = side[i][0];
             const uint32_t bb = side[i][1] == kNoIndex ? ba : side[i][1];
             double t = 0;
-            const Vec3d* q = mapped ? &param[s.first + i] : nullptr;
+            const Vec3d* q = level_mapped ? &param[s.first + i] : nullptr;
             const double q_radius = mapped ? opt.param_radius * norm(param[b] - param[a]) : 0;
             if (squared_norm(n) > 0 && in.piercing->pierce(p, n, reach, ba, bb, &t, q, q_radius)) {
               x[s.first + i] = p + t * n;
@@ -581,7 +589,7 @@ Refined refine(const RefineInput& in) {
     const std::vector<Tri> faces = level_triangles(h, j), parents = level_triangles(h, j - 1);
     for (int round = 0; round < 16; ++round) {
       std::vector<uint32_t> bad = bad_faces(faces, parents, x, min_angle_rad);
-      if (mapped) {
+      if (level_mapped) {
         // A child turning by more than 90 degrees from its parent is what a feature the
         // parent cuts through needs: only faces pointing against the input, or slivers, are bad.
         std::vector<uint8_t> keep(bad.size(), 1);
@@ -691,9 +699,9 @@ Refined refine(const RefineInput& in) {
                   double weight = 0;
                   for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o)
                     for (uint32_t u : faces[around.face[o]])
-                      if (u != v) sum = sum + (mapped ? param_of(x[u]) : x[u]), weight += 1;
+                      if (u != v) sum = sum + (level_mapped ? param_of(x[u]) : x[u]), weight += 1;
                   const Vec3d mean = (1.0 / weight) * sum;
-                  if (mapped) {  // relaxed in the parameter domain: stays on its sheet
+                  if (level_mapped) {  // relaxed in the parameter domain: stays on its sheet
                     moved_to[k] = input_point(in, mean);
                     continue;
                   }
@@ -724,15 +732,16 @@ Refined refine(const RefineInput& in) {
                 const auto& [a, b] = h.parent(v);
                 const Vec3d mid = 0.5 * (x[a] + x[b]);
                 if (tries[i] == 0) {
-                  next[k] = mapped ? input_point(in, param[v]) : in.input_index->closest(mid).point;
+                  next[k] =
+                      level_mapped ? input_point(in, param[v]) : in.input_index->closest(mid).point;
                 } else if (tries[i] < kRelaxRounds) {
                   Vec3d sum{};
                   double weight = 0;
                   for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o)
                     for (uint32_t u : faces[around.face[o]])
-                      if (u != v) sum = sum + (mapped ? param_of(x[u]) : x[u]), weight += 1;
-                  next[k] = mapped ? input_point(in, (1.0 / weight) * sum)
-                                   : in.input_index->closest((1.0 / weight) * sum).point;
+                      if (u != v) sum = sum + (level_mapped ? param_of(x[u]) : x[u]), weight += 1;
+                  next[k] = level_mapped ? input_point(in, (1.0 / weight) * sum)
+                                         : in.input_index->closest((1.0 / weight) * sum).point;
                 } else {
                   next[k] = mid;
                 }
@@ -814,7 +823,7 @@ Refined refine(const RefineInput& in) {
       // (or slivers) go to their parent edges' midpoints, where a child of a face that agrees
       // with the input agrees too (the repair above uses parameter points only, which keeps
       // features; this last step touches a handful of vertices).
-      for (int round = 0; round < (mapped ? 8 : 0); ++round) {
+      for (int round = 0; round < (level_mapped ? 8 : 0); ++round) {
         std::vector<uint32_t> to_mid;
         for (uint32_t f = 0; f < faces.size(); ++f) {
           const Tri& t = faces[f];
