@@ -91,7 +91,8 @@ add_library(srwave_remesh
   src/remesh/maps.cpp
   src/remesh/regions.cpp
   src/remesh/refine.cpp
-  src/remesh/remesh.cpp)
+  src/remesh/remesh.cpp
+  src/remesh/untangle.cpp)
 target_include_directories(srwave_remesh PRIVATE src)
 target_link_libraries(srwave_remesh PUBLIC srwave_wavelet srwave_metrics PRIVATE CGAL::CGAL TBB::tbb)
 

@@ -1,0 +1,71 @@
+// The untangling pass of the refinement (refine.cpp): vertices of faces pointing against the
+// input move to the kernel centre of their star; clusters are relaxed together.
+// Based on: L. Freitag, P. Plassmann, "Local optimization-based simplicial mesh untangling and
+// improvement", Int. J. Numer. Meth. Eng. 49, 2000.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "remesh_internal.h"
+
+namespace srwave::remesh_detail {
+
+// Vertex -> incident faces of one level (compressed rows).
+struct VertexFaces {
+  std::vector<uint32_t> offset, face;
+  VertexFaces(const std::vector<Tri>& faces, size_t vertices) : offset(vertices + 1, 0) {
+    for (const Tri& t : faces)
+      for (uint32_t v : t) ++offset[v + 1];
+    for (size_t v = 0; v < vertices; ++v) offset[v + 1] += offset[v];
+    face.resize(offset.back());
+    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (uint32_t f = 0; f < faces.size(); ++f)
+      for (uint32_t v : faces[f]) face[fill[v]++] = f;
+  }
+};
+
+// Moves vertices of faces that point against the input (the report's check) to the kernel centre
+// of their star in the input's tangent plane, then back onto the input by a piercing along the
+// input normal (nearest hit on a face facing the same way: never the other sheet of a thin part,
+// which a closest-point projection can jump to). A move is kept when it lowers the star's flipped
+// count, or keeps it and raises the star's margin t, and creates no sliver; Gauss-Seidel in vertex
+// order, so the result is deterministic. `flip` (per face, valid on entry) is kept up to date.
+class Untangler {
+ public:
+  Untangler(const TriMesh& input, const SurfaceIndex& index);
+
+  // Returns the vertices moved (sorted, unique). Vertices below `first_movable` stay unless
+  // `all` is set.
+  std::vector<uint32_t> run(const std::vector<Tri>& faces, const VertexFaces& around,
+                            std::vector<Vec3d>& x, std::vector<uint8_t>& flip,
+                            uint32_t first_movable, int rounds, double min_angle_rad,
+                            bool own_normal = false) const;
+
+  // Clusters of faces pointing against the input (a fold of the map onto the surface, often
+  // inherited from the parent level) cannot be undone one vertex at a time. Their vertices and
+  // `rings` rings around them are relaxed together (Jacobi rounds of the uniform Laplacian,
+  // each point pierced back onto the input along the normal at its vertex), the rest fixed: on a
+  // disk with a fixed boundary this converges to a fold-free (Tutte) embedding. Kept per cluster
+  // (connected set of relaxed vertices) when its flipped count drops and no sliver appears.
+  std::vector<uint32_t> relax_clusters(const std::vector<Tri>& faces, const VertexFaces& around,
+                                       std::vector<Vec3d>& x, std::vector<uint8_t>& flip, int rings,
+                                       int iterations, double min_angle_rad,
+                                       bool own_normal = false) const;
+
+ private:
+  static bool interior(uint32_t v, const std::vector<Tri>& faces, const VertexFaces& around);
+
+  bool try_move(uint32_t v, const std::vector<Tri>& faces, const VertexFaces& around,
+                std::vector<Vec3d>& x, std::vector<uint8_t>& flip, double min_angle_rad,
+                bool own_normal) const;
+
+  // The piercing of the line p + s n (|s| <= reach) nearest to p on an input face facing along n.
+  bool pierce(const Vec3d& p, const Vec3d& n, double reach, Vec3d* out) const;
+
+  const TriMesh& input_;
+  const SurfaceIndex& index_;
+  std::vector<Vec3d> normal_;
+};
+
+}  // namespace srwave::remesh_detail
