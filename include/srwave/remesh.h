@@ -4,20 +4,24 @@
 // (base complex by edge collapses, Butterfly prediction, then piercing the original surface along
 // the normal of the predicted surface, parametric fallback where no valid piercing exists);
 // P. Lindstrom, G. Turk, "Fast and memory efficient polygonal simplification", IEEE Vis 1998 (the
-// collapse costs). Stages, choices and measured results: docs/remesh.md.
+// collapse costs); A. Lee, W. Sweldens, P. Schroeder, L. Cowsar, D. Dobkin, "MAPS: Multiresolution
+// Adaptive Parameterization of Surfaces", SIGGRAPH 1998 (the parameterisation built during the
+// collapses). Stages, choices and measured results: docs/remesh.md.
 //
 // The base complex is a topology-preserving simplification whose vertices are input vertices
-// (half-edge collapses), improved by angle-raising edge flips. Each input face is assigned to the
-// base triangle it projects to (its region); a new vertex may only pierce the input inside the
-// regions of the base triangles around its parent edge, within a distance bound, on a face facing
-// the same way. Otherwise it goes to the closest input point (non-normal coefficient). Triangles
-// that fold against their parent triangle are repaired by moving their new vertices to the closest
-// input point, then to the parent edge's midpoint, so no level folds against the one below.
-// Faces pointing against the input (normal opposite to the input face closest to the centroid,
-// the report's check) are then repaired by tangential relaxation of their vertices, projected
-// back to the closest input point, and what is left by untangling: each vertex of such a face
-// moves to the point of its star's kernel farthest from the star's edges, in the input's tangent
-// plane, pierced back onto the input along the input normal (per level, the base first).
+// (half-edge collapses), improved by angle-raising edge flips. During the collapses every input
+// vertex gets a parameter point on the base (MAPS: conformal flattening of each removed vertex's
+// 1-ring); the input faces over each base triangle are its region. A new vertex may only pierce
+// the input inside the regions of the base triangles around its parent edge, within a distance
+// bound, on a face facing the same way and (levels 1-3) near its own parameter point, its dyadic
+// point in its base triangle. Otherwise it goes to the input point of that parameter point
+// (non-normal coefficient). Faces pointing against the input (normal opposite to the input face
+// closest to the centroid, the report's check) or collapsing to slivers are repaired by moving
+// their new vertices to their parameter points (levels 1-3; finer levels: closest points,
+// tangential relaxation, parent-edge midpoints), and what is left by untangling: each vertex of
+// such a face moves to the point of its star's kernel farthest from the star's edges, in the
+// input's tangent plane, pierced back onto the input along the input normal (per level, the base
+// first).
 #pragma once
 
 #include <cstdint>

@@ -1,16 +1,15 @@
 // Normal-mesh refinement, level by level. Each new vertex starts at its Butterfly prediction
 // (the transform's own stencils, so its coefficient is exactly the displacement) and moves along
 // the normal of the predicted surface (the transform's local frame) to the nearest piercing of the
-// input inside its region: the coefficient is then purely normal. No valid piercing: the closest
-// input point. Triangles that fold against their parent triangle (or collapse to slivers it is
-// not) step their new vertices back: pierced -> closest point -> the parent edge's midpoint.
-// Then an orientation repair against the input (the report's check): new vertices of faces that
-// point against the input go to the closest point to their parent edge's midpoint, then through
-// rounds of tangential relaxation projected back to the input, then to the midpoint; faces still
-// flipped with no new vertex left to move relax their older vertices as well. Last, per level
-// (the base first), an untangling pass: vertices of faces still pointing against the input move
-// to the kernel centre of their star in the input's tangent plane, pierced back onto the input
-// along its normal (no jump to the other sheet of a thin part); clusters are relaxed together.
+// input inside its region and, on levels 1-3, near its parameter point (its dyadic point in its
+// base triangle, mapped to the input by the MAPS parameterisation): the coefficient is then
+// purely normal. No valid piercing: the input point of its parameter point. Levels 1-3: faces
+// pointing against the input or collapsing to slivers send their new vertices to their parameter
+// points; older vertices relax in the parameter domain. Finer levels, as without the
+// parameterisation: folds against the parent step back to the closest point, then the parent
+// edge's midpoint; faces pointing against the input go through the closest point to the midpoint,
+// rounds of tangential relaxation, the midpoint. Last, per level (the base first), the untangling
+// pass (untangle.h); on levels 1-3 what it leaves goes to parent-edge midpoints.
 // Based on: Guskov, Vidimce, Sweldens, Schroeder, "Normal meshes", SIGGRAPH 2000, section 4.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
