@@ -88,9 +88,11 @@ target_link_libraries(srwave_segment PUBLIC srwave_wavelet)
 # Remeshing (irregular -> normal-mesh-like SR): wavelet stencils and metrics below it.
 add_library(srwave_remesh
   src/remesh/base_complex.cpp
+  src/remesh/maps.cpp
   src/remesh/regions.cpp
   src/remesh/refine.cpp
-  src/remesh/remesh.cpp)
+  src/remesh/remesh.cpp
+  src/remesh/untangle.cpp)
 target_include_directories(srwave_remesh PRIVATE src)
 target_link_libraries(srwave_remesh PUBLIC srwave_wavelet srwave_metrics PRIVATE CGAL::CGAL TBB::tbb)
 
