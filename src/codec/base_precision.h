@@ -10,7 +10,7 @@
 
 namespace srwave::codec {
 
-inline constexpr int kBasePositionBitsCandidates[] = {10, 12, 14, 16};
+inline constexpr int kBasePositionBitsCandidates[] = {8, 9, 10, 11, 12, 14, 16};
 
 // The candidate bits with the least gain * (squared error of Draco's grid on the base vertices)
 // + slope * (Draco bytes), where the slope (distortion per byte) and the gain come from the
