@@ -440,48 +440,55 @@ Refined refine(const RefineInput& in) {
           const Tri& t = faces[f];
           flip[f] = flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
         }
-      std::vector<uint32_t> untangled =
-          untangler->run(faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad);
-      for (int attempt = 0; attempt < 6; ++attempt) {
-        if (std::find(flip.begin(), flip.end(), 1) == flip.end()) break;
-        const std::vector<uint32_t> relaxed = untangler->relax_clusters(
-            faces, around, x, flip, 1 + attempt % 3, 30, min_angle_rad, attempt >= 3);
-        const std::vector<uint32_t> more = untangler->run(
-            faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad, attempt >= 3);
-        untangled.insert(untangled.end(), relaxed.begin(), relaxed.end());
-        untangled.insert(untangled.end(), more.begin(), more.end());
-      }
-      for (uint32_t v : untangled)
-        if (v >= s.first) s.placement[v - s.first] = kRelaxed;
-      // What the untangling left: the new vertices of faces still pointing against the input
-      // (or slivers) go to their parent edges' midpoints, where a child of a face that agrees
-      // with the input agrees too (the repair above uses parameter points only, which keeps
-      // features; this last step touches a handful of vertices).
-      for (int round = 0; round < (level_mapped ? 8 : 0); ++round) {
-        std::vector<uint32_t> to_mid;
-        for (uint32_t f = 0; f < faces.size(); ++f) {
-          const Tri& t = faces[f];
-          const Tri& pt = parents[f / 4];
-          if (!flip[f] && !(min_angle(x[t[0]], x[t[1]], x[t[2]]) < min_angle_rad &&
-                            min_angle(x[pt[0]], x[pt[1]], x[pt[2]]) >= min_angle_rad))
-            continue;
-          for (uint32_t v : t)
-            if (v >= s.first && s.placement[v - s.first] != kMidpoint) to_mid.push_back(v);
+      // On every level, what the untangling leaves goes to midpoints (below). Levels beyond
+      // kMapLevels had no midpoint step (armadillo --levels 5 kept 9 flipped faces, children of
+      // parents tangled by this level's moves of their vertices); there, a second pass follows
+      // when faces are left, its first untangling round with every vertex movable.
+      for (int pass = 0; pass < (level_mapped ? 1 : 2); ++pass) {
+        if (pass && std::find(flip.begin(), flip.end(), 1) == flip.end()) break;
+        std::vector<uint32_t> untangled = untangler->run(faces, around, x, flip, pass ? 0 : s.first,
+                                                         kUntangleRounds, min_angle_rad);
+        for (int attempt = 0; attempt < 6; ++attempt) {
+          if (std::find(flip.begin(), flip.end(), 1) == flip.end()) break;
+          const std::vector<uint32_t> relaxed = untangler->relax_clusters(
+              faces, around, x, flip, 1 + attempt % 3, 30, min_angle_rad, attempt >= 3);
+          const std::vector<uint32_t> more = untangler->run(
+              faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad, attempt >= 3);
+          untangled.insert(untangled.end(), relaxed.begin(), relaxed.end());
+          untangled.insert(untangled.end(), more.begin(), more.end());
         }
-        if (to_mid.empty()) break;
-        std::sort(to_mid.begin(), to_mid.end());
-        to_mid.erase(std::unique(to_mid.begin(), to_mid.end()), to_mid.end());
-        for (uint32_t v : to_mid) {
-          const auto& [a, b] = h.parent(v);
-          x[v] = 0.5 * (x[a] + x[b]);
-          s.placement[v - s.first] = kMidpoint;
-        }
-        for (uint32_t v : to_mid)
-          for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o) {
-            const Tri& t = faces[around.face[o]];
-            flip[around.face[o]] =
-                flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
+        for (uint32_t v : untangled)
+          if (v >= s.first) s.placement[v - s.first] = kRelaxed;
+        // What the untangling left: the new vertices of faces still pointing against the input
+        // (or slivers) go to their parent edges' midpoints, where a child of a face that agrees
+        // with the input agrees too (the repair above uses parameter points only, which keeps
+        // features; this last step touches a handful of vertices).
+        for (int round = 0; round < 8; ++round) {
+          std::vector<uint32_t> to_mid;
+          for (uint32_t f = 0; f < faces.size(); ++f) {
+            const Tri& t = faces[f];
+            const Tri& pt = parents[f / 4];
+            if (!flip[f] && !(min_angle(x[t[0]], x[t[1]], x[t[2]]) < min_angle_rad &&
+                              min_angle(x[pt[0]], x[pt[1]], x[pt[2]]) >= min_angle_rad))
+              continue;
+            for (uint32_t v : t)
+              if (v >= s.first && s.placement[v - s.first] != kMidpoint) to_mid.push_back(v);
           }
+          if (to_mid.empty()) break;
+          std::sort(to_mid.begin(), to_mid.end());
+          to_mid.erase(std::unique(to_mid.begin(), to_mid.end()), to_mid.end());
+          for (uint32_t v : to_mid) {
+            const auto& [a, b] = h.parent(v);
+            x[v] = 0.5 * (x[a] + x[b]);
+            s.placement[v - s.first] = kMidpoint;
+          }
+          for (uint32_t v : to_mid)
+            for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o) {
+              const Tri& t = faces[around.face[o]];
+              flip[around.face[o]] =
+                  flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
+            }
+        }
       }
       if (j == h.levels())
         out.finest_flipped = static_cast<size_t>(std::count(flip.begin(), flip.end(), 1));
