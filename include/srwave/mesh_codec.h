@@ -43,7 +43,7 @@ struct EncodeOptions {
   // coarser levels get q / w_j (w_j: synthesis gain weight). Everything is coded down to it.
   int quantization_bits = 16;
   // Draco quantisation of the base mesh (raised if vertices would merge). 0: automatic, one of
-  // 10, 12, 14, 16 chosen by the rate allocation's slope (docs/codec.md, step 2).
+  // 8, 9, 10, 11, 12, 14, 16 chosen by the rate allocation's slope (docs/codec.md, step 2).
   int base_position_bits = 0;
   // Budgets (at most one): the file's size in bytes, or the smallest file whose PSNR against the
   // SR input (vertex RMS, bbox-diagonal peak) reaches target_psnr. None: the whole stream.
