@@ -15,6 +15,7 @@
 #include "codec/patch_streams.h"
 #include "codec/rate_allocation.h"
 #include "hierarchy/fresh_array.h"
+#include "patch/patch_transform.h"
 #include "srwave/container.h"
 #include "srwave/format.h"
 #include "srwave/mesh_codec.h"
@@ -156,7 +157,7 @@ Status Encoder::prepare_patches() {
   srwave::detail::renew_fresh(global_detail, target_.size());
   global_detail.assign(target_.begin(), target_.end());
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
-  const Stencils global = build_stencils(h, Predictor::kButterfly);
+  Stencils global = build_stencils(h, Predictor::kButterfly);
   analyze(h, global, global_detail, {.threads = o_.threads});
   SegmentOptions so = o_.segment;
   if (so.level < 0) so.level = std::max(levels - 3, 0);
@@ -173,8 +174,9 @@ Status Encoder::prepare_patches() {
   if (segmentation_.patch_count() > kMaxPatches)
     return make_error(ErrorCode::kLimit, fmt::format("{} patches exceed the limit of {}",
                                                      segmentation_.patch_count(), kMaxPatches));
-  auto transform =
-      build_patch_transform(h, segmentation_.level, segmentation_.face_patch, o_.border);
+  // The transform's table is about as large as the global one: it takes over its memory.
+  auto transform = build_patch_transform(h, segmentation_.level, segmentation_.face_patch,
+                                         o_.border, std::move(global));
   if (!transform) return transform.error();
   transform_ = std::move(transform.value());
   layouts_ = stream_layouts(h, transform_);

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "hierarchy/fresh_array.h"
+#include "patch/patch_transform.h"
 #include "wavelet/stencil_rules.h"
 
 namespace srwave {
@@ -169,6 +170,12 @@ size_t PatchTransform::border_vertex_count() const {
 Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
                                              std::span<const uint32_t> face_patch,
                                              BorderRule rule) {
+  return build_patch_transform(h, level, face_patch, rule, Stencils{});
+}
+
+Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
+                                             std::span<const uint32_t> face_patch, BorderRule rule,
+                                             Stencils&& scratch) {
   const int J = h.levels();
   if (level < 0 || level > J)
     return make_error(ErrorCode::kInvalidArgument,
@@ -193,9 +200,21 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
   }
 
   Stencils& s = t.stencils;
+  // Only the scratch table's memory is kept (already faulted in): the rows start empty, so the
+  // table is the one built from nothing.
+  s = std::move(scratch);
   s.predictor = Predictor::kButterfly;
+  s.shapes.clear();
+  s.weights.clear();
   s.levels.resize(J);
-  for (int j = 1; j <= J; ++j) s.levels[j - 1] = {h.first_odd(j), h.odd_count(j), {}, {}, {}};
+  for (int j = 1; j <= J; ++j) {
+    LevelStencils& l = s.levels[j - 1];
+    l.first_odd = h.first_odd(j);
+    l.odd_count = h.odd_count(j);
+    l.row_start.clear();
+    l.row_shape.clear();
+    l.extra_ids.clear();
+  }
   detail::StencilWriter writer(s);
   Rule r;
   for_each_level(h, J - 1, [&](int j, const Connectivity& c) {
