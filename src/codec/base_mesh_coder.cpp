@@ -108,14 +108,20 @@ Result<std::vector<FaceMatch>> match_faces(std::span<const Tri> original,
 
 }  // namespace
 
+DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions) {
+  DracoBase b;
+  b.mesh.positions.assign(positions.begin(), positions.begin() + h.base_vertex_count());
+  b.mesh.triangles = h.base_triangles;
+  b.box = bounding_box(b.mesh.positions);
+  const Vec3d extent = b.box.max - b.box.min;
+  b.range = std::max({extent.x, extent.y, extent.z, 1e-300});
+  return b;
+}
+
 Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d> positions,
                                      int position_bits) {
-  TriMesh base;
-  base.positions.assign(positions.begin(), positions.begin() + h.base_vertex_count());
-  base.triangles = h.base_triangles;
-  const BoundingBox box = bounding_box(base.positions);
-  const Vec3d extent = box.max - box.min;
-  const double range = std::max({extent.x, extent.y, extent.z, 1e-300});
+  const DracoBase grid = draco_base(h, positions);
+  const TriMesh& base = grid.mesh;
   Error last{ErrorCode::kInvalidMesh, "no attempt"};
   for (int bits = position_bits; bits <= 24; bits += 2) {
     auto bytes = draco_encode(base, {.position_bits = bits});
@@ -129,7 +135,7 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
     }
     // Draco's grid step is range / (2^bits - 1); a decoded vertex is within half a step of its
     // original on each axis, so within one step in space.
-    const double step = range / static_cast<double>((uint64_t{1} << bits) - 1);
+    const double step = grid.step(bits);
     auto vertex_match = match_vertices(base.positions, decoded->positions, step);
     if (!vertex_match) {
       last = vertex_match.error();

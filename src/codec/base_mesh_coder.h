@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "srwave/hierarchy.h"
+#include "srwave/mesh.h"
 #include "srwave/result.h"
 #include "srwave/vec3.h"
 
@@ -21,6 +22,16 @@ struct EncodedBase {
   std::vector<uint32_t> source_vertex;  // per vertex of `hierarchy`: vertex of the input one
   std::vector<Vec3d> base_positions;    // decoded (quantised) base positions, decoder order
 };
+
+// The base (level 0) of an SR mesh as Draco codes it, and Draco's quantisation grid: a cube of
+// side `range` (the largest extent of `box`) from the box's corner, step range / (2^bits - 1).
+struct DracoBase {
+  TriMesh mesh;
+  BoundingBox box;
+  double range = 0;
+  double step(int bits) const { return range / static_cast<double>((uint64_t{1} << bits) - 1); }
+};
+DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions);
 
 // Codes the base of `h` (positions in `h` order) at `position_bits` (raised by 2 up to 24 while
 // two base vertices share a quantisation cell).

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "codec/base_mesh_coder.h"
 #include "srwave/draco_mesh.h"
 #include "srwave/wavelet.h"
 
@@ -23,19 +24,16 @@ int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> posit
   const double gain = everything ? 1.0 : 2 * butterfly_synthesis_gain(h.levels());
   const double slope = a.taken.empty() ? INFINITY : a.taken.back().slope;
 
-  TriMesh base;
-  base.positions.assign(positions.begin(), positions.begin() + h.base_vertex_count());
-  base.triangles = h.base_triangles;
-  const BoundingBox box = bounding_box(base.positions);
-  const Vec3d extent = box.max - box.min;
-  const double range = std::max({extent.x, extent.y, extent.z, 1e-300});
+  const DracoBase grid = draco_base(h, positions);
+  const TriMesh& base = grid.mesh;
+  const BoundingBox& box = grid.box;
   int best = fallback;
   double best_cost = INFINITY;
   for (int bits : kBasePositionBitsCandidates) {
     auto bytes = draco_encode(base, {.position_bits = bits});
     if (!bytes) continue;
     // Draco rounds to a grid of step range / (2^bits - 1) from the box's corner.
-    const double step = range / static_cast<double>((uint64_t{1} << bits) - 1);
+    const double step = grid.step(bits);
     double error = 0;
     for (const Vec3d& p : base.positions)
       for (int c = 0; c < 3; ++c) {
