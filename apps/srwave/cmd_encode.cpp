@@ -14,15 +14,12 @@
 namespace srwave::cli {
 namespace {
 
-struct EncodeArgs {
-  std::string input, output, border = "pbsym", remesh = "auto", sr_output;
+struct EncodeArgs : CodecArgs {
+  std::string output, sr_output;
   double bpv = 0, psnr = 0;
   uint64_t bytes = 0;
-  int clusters = 2, segment_level = -1, threads = 0, layers = 0;
+  int layers = 0;
   size_t min_patch_faces = 0;  // 0: a sixteenth of the segmented level's faces (at least 16)
-  int quantization_bits = 16, base_bits = 0;
-  int levels = 0;
-  uint32_t base_vertices = 0;
   bool json = false, no_table = false;
 };
 
@@ -39,31 +36,16 @@ int run_encode(const EncodeArgs& a) {
   if (budgets > 1)
     return report_error(
         make_error(ErrorCode::kInvalidArgument, "give at most one of --bpv, --bytes, --psnr"));
-  auto border = parse_border_rule(a.border);
-  if (!border) return report_error(border.error());
-  RemeshOptions remesh;
-  remesh.levels = a.levels;
-  remesh.base_vertices = a.base_vertices;
-  remesh.evaluate = false;
-  remesh.threads = a.threads;
-  auto policy = parse_remesh_policy(a.remesh);
-  if (!policy) return report_error(policy.error());
-  auto in = load_sr_input(a.input, remesh, *policy);
-  if (!in) return report_error(in.error());
-  EncodeOptions o;
-  o.border = *border;
-  o.segment.clusters = a.clusters;
-  o.segment.level = a.segment_level;
+  auto loaded = load_codec_input(a);
+  if (!loaded) return report_error(loaded.error());
+  const SrInput* in = &loaded->sr;
+  EncodeOptions& o = loaded->encode;
   if (a.min_patch_faces) {
     o.segment.min_patch_faces = a.min_patch_faces;
     o.min_patch_share = 0;
   }
-  o.quantization_bits = a.quantization_bits;
-  o.base_position_bits = a.base_bits;
   o.layers = a.layers;
   o.rd_table = !a.no_table;
-  o.threads = a.threads;
-  o.reference_vertex_count = static_cast<uint32_t>(in->original.vertex_count());
   o.max_bytes = a.bytes;
   if (a.bpv > 0)
     o.max_bytes =
@@ -120,53 +102,23 @@ void add_encode_command(CLI::App& app, CommandList& commands) {
   CLI::App* sub = app.add_subcommand(
       "encode",
       "Compress a mesh into a progressive .srw file (an irregular mesh is remeshed first)");
-  sub->add_option("IN", a->input, "input mesh: SR (used as it is) or irregular manifold")
-      ->required();
   sub->add_option("-o,--output", a->output, "output .srw file")->required();
+  add_codec_options(sub, a.get());
   sub->add_option("--bpv", a->bpv, "budget in bits per input vertex")->check(CLI::PositiveNumber);
   sub->add_option("--bytes", a->bytes, "budget in bytes of the whole file")
       ->check(CLI::PositiveNumber);
   sub->add_option("--psnr", a->psnr,
                   "smallest file whose PSNR against the SR mesh reaches this many dB")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--border", a->border, "patch border rule: nopb, pb or pbsym")
-      ->capture_default_str();
-  sub->add_option("--clusters", a->clusters, "roughness clusters (K-means k)")
-      ->capture_default_str()
-      ->check(CLI::Range(1, kMaxClusters));
-  sub->add_option("--segment-level", a->segment_level,
-                  "coarse level segmented into patches [default: J - 3, at least 0]")
-      ->check(CLI::Range(0, kMaxLevels - 1));
   sub->add_option("--min-patch-faces", a->min_patch_faces,
                   "smaller patches (faces of the segmented level) merge into a neighbour "
                   "[default: a sixteenth of that level's faces, at least 16]");
-  sub->add_option("--quantization-bits", a->quantization_bits,
-                  "quantisation floor: finest step = bbox diagonal / 2^bits")
-      ->capture_default_str()
-      ->check(CLI::Range(4, 24));
-  sub->add_option("--base-bits", a->base_bits,
-                  "Draco quantisation bits of the base mesh [default: automatic, 10 to 16 by the "
-                  "rate allocation]")
-      ->check(CLI::Range(4, 24));
   sub->add_option("--layers", a->layers, "quality layers [default: from the coded size]")
       ->check(CLI::Range(1, 64));
-  sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
-      ->check(CLI::Range(1, kMaxLevels));
-  sub->add_option("--base-vertices", a->base_vertices,
-                  "remeshing: base complex vertices [default: the smallest of V/64, 2V/64, ... (at "
-                  "least 64, at most V/4) within 1.5 % of the diagonal of every input vertex]")
-      ->check(CLI::Range(4u, 1u << 24));
-  sub->add_option("--remesh", a->remesh,
-                  "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
-                  "never (SR input only)")
-      ->capture_default_str();
   sub->add_option("--sr-output", a->sr_output,
                   "also write the SR mesh that was coded (the remeshed input), vertices coarse to "
                   "fine, to reuse it");
   sub->add_flag("--no-rd-table", a->no_table, "omit the table of estimated distortions");
-  sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--json", a->json, "print the report as JSON");
   commands.push_back({sub, [a] { return run_encode(*a); }});
 }

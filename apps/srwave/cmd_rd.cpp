@@ -32,16 +32,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-struct RdArgs {
-  std::string input, output, plot, border = "pbsym";
+struct RdArgs : CodecArgs {
+  std::string output, plot;
   std::string bpv = "0.25,0.5,1,2,4,8", draco_bits = "6,7,8,9,10,11,12,13,14";
-  std::string remesh = "auto";
   bool draco = false, full = false, json = false;
-  int clusters = 2, segment_level = -1, threads = 0;
-  int quantization_bits = EncodeOptions{}.quantization_bits;
-  int base_bits = EncodeOptions{}.base_position_bits;
-  int levels = 0;
-  uint32_t base_vertices = 0;
   size_t samples = 0;
 };
 
@@ -317,18 +311,9 @@ int run_rd(const RdArgs& a) {
   if (!bpv_list) return report_error(bpv_list.error());
   auto bits_list = parse_list("--draco-bits", a.draco_bits, 1, 24, true);
   if (!bits_list) return report_error(bits_list.error());
-  auto border = parse_border_rule(a.border);
-  if (!border) return report_error(border.error());
-
-  RemeshOptions remesh_options;
-  remesh_options.levels = a.levels;
-  remesh_options.base_vertices = a.base_vertices;
-  remesh_options.evaluate = false;
-  remesh_options.threads = a.threads;
-  auto policy = parse_remesh_policy(a.remesh);
-  if (!policy) return report_error(policy.error());
-  auto in = load_sr_input(a.input, remesh_options, *policy);
-  if (!in) return report_error(in.error());
+  auto loaded = load_codec_input(a);
+  if (!loaded) return report_error(loaded.error());
+  const SrInput* in = &loaded->sr;
   const TriMesh& input = in->original;
   const double vertices = double(input.vertex_count());
   const TriMesh sr_mesh = finest_mesh(in->hierarchy, in->positions);
@@ -358,14 +343,7 @@ int run_rd(const RdArgs& a) {
                                    a.input + ": SR mesh: " + floor_report.error().message));
   const DistanceReport& floor = *floor_report;
 
-  EncodeOptions o;
-  o.border = *border;
-  o.segment.clusters = a.clusters;
-  o.segment.level = a.segment_level;
-  o.quantization_bits = a.quantization_bits;
-  o.base_position_bits = a.base_bits;
-  o.threads = a.threads;
-  o.reference_vertex_count = static_cast<uint32_t>(input.vertex_count());
+  EncodeOptions o = loaded->encode;
   DecodeOptions decode_options;
   decode_options.threads = a.threads;
 
@@ -542,9 +520,8 @@ void add_rd_command(CLI::App& app, CommandList& commands) {
   auto a = std::make_shared<RdArgs>();
   CLI::App* sub = app.add_subcommand(
       "rd", "Rate-distortion curve: encode, decode and measure at each rate (and Draco's)");
-  sub->add_option("IN", a->input, "input mesh: SR (used as it is) or irregular manifold")
-      ->required();
   sub->add_option("-o,--output", a->output, "output CSV")->required();
+  add_codec_options(sub, a.get());
   sub->add_option("--bpv", a->bpv, "srwave rates, bits per input vertex, comma-separated")
       ->capture_default_str();
   sub->add_flag("--full", a->full, "also the whole stream (no budget)");
@@ -557,33 +534,6 @@ void add_rd_command(CLI::App& app, CommandList& commands) {
                   "area samples per direction of each distance [default: 10 per face of the "
                   "larger mesh, 200000 to 2000000]")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--border", a->border, "patch border rule: nopb, pb or pbsym")
-      ->capture_default_str();
-  sub->add_option("--clusters", a->clusters, "roughness clusters (K-means k)")
-      ->capture_default_str()
-      ->check(CLI::Range(1, kMaxClusters));
-  sub->add_option("--segment-level", a->segment_level,
-                  "coarse level segmented into patches [default: J - 3, at least 0]")
-      ->check(CLI::Range(0, kMaxLevels - 1));
-  sub->add_option("--quantization-bits", a->quantization_bits,
-                  "quantisation floor: finest step = bbox diagonal / 2^bits")
-      ->capture_default_str()
-      ->check(CLI::Range(4, 24));
-  sub->add_option("--base-bits", a->base_bits,
-                  "Draco quantisation bits of the srwave base mesh [default: the encoder's]")
-      ->check(CLI::Range(4, 24));
-  sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
-      ->check(CLI::Range(1, kMaxLevels));
-  sub->add_option("--base-vertices", a->base_vertices,
-                  "remeshing: base complex vertices [default: as `srwave encode`]")
-      ->check(CLI::Range(4u, 1u << 24));
-  sub->add_option("--remesh", a->remesh,
-                  "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
-                  "never (SR input only)")
-      ->capture_default_str();
-  sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--json", a->json, "print the report as JSON");
   commands.push_back({sub, [a] { return run_rd(*a); }});
 }

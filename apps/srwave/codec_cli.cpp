@@ -6,7 +6,69 @@
 #include <cmath>
 #include <sstream>
 
+#include "srwave/hierarchy.h"
+#include "srwave/patch.h"
+#include "srwave/segment.h"
+
 namespace srwave::cli {
+
+void add_codec_options(CLI::App* sub, CodecArgs* a) {
+  sub->add_option("IN", a->input, "input mesh: SR (used as it is) or irregular manifold")
+      ->required();
+  sub->add_option("--border", a->border, "patch border rule: nopb, pb or pbsym")
+      ->capture_default_str();
+  sub->add_option("--clusters", a->clusters, "roughness clusters (K-means k)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxClusters));
+  sub->add_option("--segment-level", a->segment_level,
+                  "coarse level segmented into patches [default: J - 3, at least 0]")
+      ->check(CLI::Range(0, kMaxLevels - 1));
+  sub->add_option("--quantization-bits", a->quantization_bits,
+                  "quantisation floor: finest step = bbox diagonal / 2^bits")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 24));
+  sub->add_option("--base-bits", a->base_bits,
+                  "Draco quantisation bits of the base mesh [default: automatic, 8 to 16 by the "
+                  "rate allocation]")
+      ->check(CLI::Range(4, 24));
+  sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
+      ->check(CLI::Range(1, kMaxLevels));
+  sub->add_option("--base-vertices", a->base_vertices,
+                  "remeshing: base complex vertices [default: the smallest of V/64, 2V/64, ... (at "
+                  "least 64, at most V/4) within 1.5 % of the diagonal of every input vertex]")
+      ->check(CLI::Range(4u, 1u << 24));
+  sub->add_option("--remesh", a->remesh,
+                  "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
+                  "never (SR input only)")
+      ->capture_default_str();
+  sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+}
+
+Result<CodecInput> load_codec_input(const CodecArgs& a) {
+  auto border = parse_border_rule(a.border);
+  if (!border) return border.error();
+  auto policy = parse_remesh_policy(a.remesh);
+  if (!policy) return policy.error();
+  RemeshOptions remesh;
+  remesh.levels = a.levels;
+  remesh.base_vertices = a.base_vertices;
+  remesh.evaluate = false;
+  remesh.threads = a.threads;
+  auto in = load_sr_input(a.input, remesh, *policy);
+  if (!in) return in.error();
+  CodecInput out{std::move(in.value()), {}};
+  EncodeOptions& o = out.encode;
+  o.border = *border;
+  o.segment.clusters = a.clusters;
+  o.segment.level = a.segment_level;
+  o.quantization_bits = a.quantization_bits;
+  o.base_position_bits = a.base_bits;
+  o.threads = a.threads;
+  o.reference_vertex_count = static_cast<uint32_t>(out.sr.original.vertex_count());
+  return out;
+}
 
 nlohmann::json finite_or_null(double x) {
   return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);

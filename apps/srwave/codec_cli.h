@@ -1,14 +1,36 @@
 // Helpers shared by the codec commands (encode, decode, info, rd).
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "sr_input.h"
 #include "srwave/mesh_codec.h"
 
 namespace srwave::cli {
+
+// What `encode` and `rd` share: the input, its remeshing and the coding options.
+struct CodecArgs {
+  std::string input, border = "pbsym", remesh = "auto";
+  int clusters = 2, segment_level = -1, threads = 0;
+  int quantization_bits = EncodeOptions{}.quantization_bits;
+  int base_bits = EncodeOptions{}.base_position_bits;
+  int levels = 0;
+  uint32_t base_vertices = 0;
+};
+// Registers IN and the options of CodecArgs on `sub`.
+void add_codec_options(CLI::App* sub, CodecArgs* a);
+
+// The input as the codec takes it (an SR mesh as it is, else remeshed, as --remesh says) and
+// the encoder options that `a` sets (the reference vertex count is the input's).
+struct CodecInput {
+  SrInput sr;
+  EncodeOptions encode;
+};
+Result<CodecInput> load_codec_input(const CodecArgs& a);
 
 // JSON null for NaN and infinities (JSON has no such numbers).
 nlohmann::json finite_or_null(double x);

@@ -153,6 +153,15 @@ class ArithmeticDecoder {
       return decode_near_end(p0);
     return decode_far_from_end(p0);
   }
+  // The sub-interval of `bit`: [bound, range) for 1, [0, bound) for 0.
+  void narrow(bool bit, uint32_t bound) {
+    if (bit) {
+      code_ -= bound;
+      range_ -= bound;
+    } else {
+      range_ = bound;
+    }
+  }
   // While the next two bytes exist, every byte read so far was real: no slack, and the at most
   // two renormalisation steps (both sub-ranges are at least 256, as 1 <= p0 < 2^16) read
   // without bounds checks. The same arithmetic as the general path, which alone can stop: here
@@ -161,12 +170,7 @@ class ArithmeticDecoder {
   bool decode_far_from_end(uint32_t p0) {
     const uint32_t bound = (range_ >> kProbabilityBits) * p0;
     const bool bit = code_ >= bound;
-    if (bit) {
-      code_ -= bound;
-      range_ -= bound;
-    } else {
-      range_ = bound;
-    }
+    narrow(bit, bound);
     while (range_ < (1u << 24)) {
       range_ <<= 8;
       code_ = (code_ << 8) | data_[pos_++];
@@ -182,12 +186,7 @@ class ArithmeticDecoder {
       stopped_ = true;
       return false;
     }
-    if (bit) {
-      code_ -= bound;
-      range_ -= bound;
-    } else {
-      range_ = bound;
-    }
+    narrow(bit, bound);
     while (range_ < (1u << 24)) {
       range_ <<= 8;
       code_ = (code_ << 8) | next_byte();
