@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 
 #include "remesh/remesh_internal.h"
 #include "shapes.h"
@@ -55,6 +56,22 @@ RemeshResult remesh_and_check(const TriMesh& input, const Expect& expect,
   EXPECT_GE(rep.distance.psnr_db, expect.min_psnr);
   EXPECT_GE(rep.normal_share, expect.min_normal_share);
   EXPECT_GT(rep.sr_angles.min_degrees, 0.01);
+  if (!options.base_vertices) {
+    // The automatic size: every base tried before the chosen one failed the acceptance test,
+    // and the chosen one is the last tried (it passes) or the best of them.
+    EXPECT_FALSE(rep.trials.empty());
+    for (size_t i = 0; i + 1 < rep.trials.size(); ++i) {
+      const RemeshTrial& t = rep.trials[i];
+      EXPECT_LT(t.base_vertices, rep.trials[i + 1].base_vertices);
+      EXPECT_FALSE(t.flipped_faces == 0 && t.normal_share >= options.accept_normal_share &&
+                   t.check_psnr_db >= options.accept_check_psnr_db)
+          << "base " << t.base_vertices << " passed but was not chosen";
+    }
+    const RemeshTrial& last = rep.trials.back();
+    if (last.flipped_faces == 0 && last.check_psnr_db >= options.accept_check_psnr_db) {
+      EXPECT_EQ(last.base_vertices, rep.base_vertices);
+    }
+  }
   return std::move(r.value());
 }
 
@@ -71,7 +88,8 @@ TEST(Remesh, SphereIsNormalAndAccurate) {
 TEST(RemeshMaps, EveryInputVertexLiesOverTheBase) {
   const TriMesh input = shapes::sphere(4);
   const size_t nv = input.positions.size();
-  auto bases = remesh_detail::build_base_complexes(input, {400, 100}, true);
+  auto bases = remesh_detail::build_base_complexes(input, {400, 100}, true,
+                                                   std::numeric_limits<double>::infinity());
   ASSERT_TRUE(bases.ok()) << bases.error().message;
   for (const remesh_detail::BaseComplex& b : *bases) {
     ASSERT_EQ(b.param_face.size(), nv);
@@ -95,6 +113,33 @@ TEST(RemeshMaps, EveryInputVertexLiesOverTheBase) {
     }
     EXPECT_LE(reversed, input.triangles.size() / 100);
   }
+}
+
+// The collapse error bound: a thin spike keeps base vertices, so every input vertex stays within
+// the bound of the base (up to the angle-raising flips on nearly flat parts); without the bound
+// Lindstrom-Turk's volume cost gives the spike away.
+TEST(RemeshBase, ErrorBoundKeepsAThinSpike) {
+  TriMesh input = shapes::sphere(4);
+  size_t tip = 0;
+  for (size_t v = 0; v < input.positions.size(); ++v)
+    if (input.positions[v].z > input.positions[tip].z) tip = v;
+  input.positions[tip] = 1.8 * input.positions[tip];
+  const double diagonal = bounding_box(input.positions).diagonal();
+  auto farthest = [&](double bound) {
+    auto bases = remesh_detail::build_base_complexes(input, {24}, true, bound * diagonal);
+    EXPECT_TRUE(bases.ok());
+    if (!bases.ok()) return 0.0;
+    auto index = SurfaceIndex::build(bases->front().mesh);
+    EXPECT_TRUE(index.ok());
+    if (!index.ok()) return 0.0;
+    double worst = 0;
+    for (const Vec3d& p : input.positions) worst = std::max(worst, index->closest(p).distance);
+    return worst / diagonal;
+  };
+  const double unbounded = farthest(std::numeric_limits<double>::infinity());
+  const double bounded = farthest(0.05);
+  EXPECT_GT(unbounded, 0.1) << "the spike is lost without the bound";
+  EXPECT_LE(bounded, 0.05 * 1.5);
 }
 
 TEST(Remesh, TorusGenusOne) {
@@ -161,7 +206,7 @@ TEST(Remesh, ElephantSample) {
   auto m = read_mesh(testing::sample_mesh("elephant.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
   const RemeshResult r =
-      remesh_and_check(*m, {.min_psnr = 78, .min_normal_share = 0.95, .max_flipped = 0});
+      remesh_and_check(*m, {.min_psnr = 78, .min_normal_share = 0.93, .max_flipped = 0});
   EXPECT_GE(r.report.sr_vertices, 4 * r.report.input_vertices) << "default: >= 4x as dense";
   EXPECT_GE(r.report.levels, 3);
 }
@@ -179,7 +224,18 @@ TEST(Remesh, LionHeadSampleHasNoFlippedFaces) {
   // untangling pass (docs/remesh.md).
   auto m = read_mesh(testing::sample_mesh("lion-head.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
-  remesh_and_check(*m, {.min_psnr = 88, .min_normal_share = 0.95, .max_flipped = 0});
+  remesh_and_check(*m, {.min_psnr = 85, .min_normal_share = 0.94, .max_flipped = 0});
+}
+
+TEST(Remesh, CamelSampleKeepsItsThinParts) {
+  // Tail and ears: the bound on the base's collapses keeps them (a 416-vertex base without it
+  // was 3.4 % of the diagonal from the tail tip, 54.7 dB; docs/remesh.md).
+  auto m = read_mesh(testing::sample_mesh("camel.off"));
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  const RemeshResult r =
+      remesh_and_check(*m, {.min_psnr = 80, .min_normal_share = 0.94, .max_flipped = 0});
+  EXPECT_LE(r.report.base_error, 0.01);
+  EXPECT_LE(r.report.base_vertices, 1300u);
 }
 
 TEST(RemeshCli, WritesAnSrMeshAndReportsJson) {

@@ -21,6 +21,7 @@ struct RemeshArgs {
   int levels = 0;
   uint32_t base_vertices = 0;
   size_t samples = 0;
+  double base_max_error = -1;  // percent of the diagonal; < 0: the library's default
   int threads = 0;
   bool json = false, no_flips = false, no_evaluate = false;
 };
@@ -41,6 +42,13 @@ nlohmann::json report_json(const RemeshArgs& args, const RemeshReport& r) {
                       {"closest_point", l.closest_point},
                       {"edge_midpoint", l.edge_midpoint},
                       {"relaxed", l.relaxed}});
+  nlohmann::json trials = nlohmann::json::array();
+  for (const RemeshTrial& t : r.trials)
+    trials.push_back({{"base_vertices", t.base_vertices},
+                      {"levels", t.levels},
+                      {"flipped_faces", t.flipped_faces},
+                      {"normal_share", t.normal_share},
+                      {"check_psnr_db", finite_or_null(t.check_psnr_db)}});
   nlohmann::json j = {
       {"input", {{"path", args.input}, {"vertices", r.input_vertices}, {"faces", r.input_faces}}},
       {"output", args.output},
@@ -53,12 +61,18 @@ nlohmann::json report_json(const RemeshArgs& args, const RemeshReport& r) {
       {"sr_vertices", r.sr_vertices},
       {"sr_faces", r.sr_faces},
       {"per_level", levels},
+      {"base_trials", trials},
       {"base_angles", angles_json(r.base_angles)},
+      {"normal_share", r.normal_share},
+      {"normal_energy_share", r.normal_energy_share},
+      {"check_psnr_db", finite_or_null(r.check_psnr_db)},
+      {"flipped_faces", r.flipped_faces},
       {"seconds",
        {{"validate", r.seconds.validate},
         {"base", r.seconds.base},
         {"regions", r.seconds.regions},
         {"refine", r.seconds.refine},
+        {"check", r.seconds.check},
         {"evaluate", r.seconds.evaluate},
         {"total", r.seconds.total}}}};
   if (!args.no_evaluate) {
@@ -69,10 +83,7 @@ nlohmann::json report_json(const RemeshArgs& args, const RemeshReport& r) {
                   {"rms_relative", d.rms_relative},
                   {"hausdorff_relative", d.hausdorff_relative},
                   {"psnr_db", finite_or_null(d.psnr_db)}};
-    j["normal_share"] = r.normal_share;
-    j["normal_energy_share"] = r.normal_energy_share;
     j["sr_angles"] = angles_json(r.sr_angles);
-    j["flipped_faces"] = r.flipped_faces;
     j["degenerate_faces"] = r.degenerate_faces;
   }
   return j;
@@ -91,23 +102,31 @@ void print_text(const RemeshArgs& args, const RemeshReport& r) {
         "level {:>2}: {:>9} new vertices, {:>9} pierced, {:>7} closest point, {:>7} relaxed, "
         "{:>7} edge midpoint\n",
         l.level, l.odd, l.pierced, l.closest_point, l.relaxed, l.edge_midpoint);
+  if (r.trials.size() > 1) {
+    fmt::print("tried:   ");
+    for (const RemeshTrial& t : r.trials)
+      fmt::print(" base {} ({} flipped, {:.1f} % normal, quick PSNR {:.1f} dB);", t.base_vertices,
+                 t.flipped_faces, 100 * t.normal_share, t.check_psnr_db);
+    fmt::print("\n");
+  }
+  fmt::print("normal:   {:.2f} % of coefficients purely normal, {:.4f} % of energy normal\n",
+             100 * r.normal_share, 100 * r.normal_energy_share);
+  fmt::print("faces:    {} flipped\n", r.flipped_faces);
   if (!args.no_evaluate) {
     const DistanceReport& d = r.distance;
     fmt::print(
         "error:    RMS {:.4e} ({:.4g} % of bbox diagonal), Hausdorff {:.4e} ({:.4g} %), "
         "PSNR {:.2f} dB\n",
         d.rms, 100 * d.rms_relative, d.hausdorff, 100 * d.hausdorff_relative, d.psnr_db);
-    fmt::print("normal:   {:.2f} % of coefficients purely normal, {:.4f} % of energy normal\n",
-               100 * r.normal_share, 100 * r.normal_energy_share);
     fmt::print("angles:   min {:.2f} deg, mean of minima {:.2f} deg, {:.3f} % below 10 deg\n",
                r.sr_angles.min_degrees, r.sr_angles.mean_degrees, 100 * r.sr_angles.share_below_10);
-    fmt::print("faces:    {} flipped, {} degenerate\n", r.flipped_faces, r.degenerate_faces);
+    fmt::print("faces:    {} degenerate\n", r.degenerate_faces);
   }
   fmt::print(
-      "seconds:  validate {:.2f}, base {:.2f}, regions {:.2f}, refine {:.2f}, evaluate "
-      "{:.2f}, total {:.2f}\n",
-      r.seconds.validate, r.seconds.base, r.seconds.regions, r.seconds.refine, r.seconds.evaluate,
-      r.seconds.total);
+      "seconds:  validate {:.2f}, base {:.2f}, regions {:.2f}, refine {:.2f}, check {:.2f}, "
+      "evaluate {:.2f}, total {:.2f}\n",
+      r.seconds.validate, r.seconds.base, r.seconds.regions, r.seconds.refine, r.seconds.check,
+      r.seconds.evaluate, r.seconds.total);
 }
 
 int run_remesh(const RemeshArgs& args) {
@@ -125,6 +144,7 @@ int run_remesh(const RemeshArgs& args) {
   RemeshOptions options;
   options.levels = args.levels;
   options.base_vertices = args.base_vertices;
+  if (args.base_max_error >= 0) options.base_max_error = args.base_max_error / 100;
   options.error_samples = args.samples;
   options.threads = args.threads;
   options.flip_base_edges = !args.no_flips;
@@ -158,10 +178,19 @@ void add_remesh_command(CLI::App& app, CommandList& commands) {
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", args->base_vertices,
                   fmt::format("vertices of the base complex [default: the smallest of {0}, "
-                              "2x{0}, 4x{0}, ... up to a quarter of the input within 0.4 % of "
-                              "the bbox diagonal of every input vertex]",
-                              kDefaultBaseVertices))
+                              "2x{0}, 4x{0}, ... up to a quarter of the input whose refinement "
+                              "has no flipped face, >= {1:g} % normal coefficients and a quick "
+                              "PSNR >= {2:g} dB]",
+                              kDefaultBaseVertices, 100 * RemeshOptions{}.accept_normal_share,
+                              RemeshOptions{}.accept_check_psnr_db))
       ->check(CLI::Range(4u, 1u << 24));
+  sub->add_option("--base-max-error", args->base_max_error,
+                  fmt::format("no base collapse may leave an input vertex farther than this "
+                              "from the base, in % of the bbox diagonal (0: no bound); keeps "
+                              "thin parts in the base [default: {:g} with the automatic base "
+                              "size, none with --base-vertices]",
+                              100 * kDefaultBaseMaxError))
+      ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--samples", args->samples,
                   fmt::format("area samples per direction for the remeshing error [default: "
                               "metrics default, at most {}]",

@@ -84,6 +84,10 @@ struct DistanceReport {
 // Symmetric surface distance between REF and TEST (Aspert et al. 2002; Cignoni et al. 1998).
 Result<DistanceReport> surface_distance(const TriMesh& ref, const TriMesh& test,
                                         const DistanceOptions& options = {});
+// The same with the two meshes' indexes already built (by SurfaceIndex::build on them).
+Result<DistanceReport> surface_distance(const TriMesh& ref, const SurfaceIndex& ref_index,
+                                        const TriMesh& test, const SurfaceIndex& test_index,
+                                        const DistanceOptions& options = {});
 
 // The samples surface_distance draws on a mesh: `count` area-uniform points, stratified by
 // triangle (triangle f gets round(count * cumulative area) steps), each triangle with its own

@@ -38,6 +38,7 @@ namespace srwave {
 
 inline constexpr uint32_t kDefaultBaseVertices = 300;
 inline constexpr double kMaxDensity = 64;
+inline constexpr double kDefaultBaseMaxError = 0.005;  // RemeshOptions::base_max_error
 // Area samples per direction for the remeshing error when the metrics default (10 per face of
 // the sampled mesh) would be larger: keeps large outputs' evaluation within seconds
 // (docs/remesh.md, "Evaluation accuracy").
@@ -45,18 +46,25 @@ inline constexpr size_t kLargeOutputSamples = 2'000'000;
 
 struct RemeshOptions {
   int levels = 0;              // 0: automatic, see density and min_levels
-  uint32_t base_vertices = 0;  // 0: automatic, see base_tolerance
+  uint32_t base_vertices = 0;  // 0: automatic, see accept_*
   // Automatic levels: the fewest (at least min_levels) that make the SR mesh at least `density`
   // times as dense as the input (vertex counts): the remeshing error floor falls with density.
   double density = 4;
   int min_levels = 3;
-  // Automatic base size: the smallest of K, 2K, 4K, ... (K = kDefaultBaseVertices; up to a
-  // quarter of the input, which is the last candidate) whose base complex is within this
-  // fraction of the bbox diagonal of every input vertex; else the largest. Features the base
-  // misses cannot be recovered by normal piercing (rays along the normal do not reach them).
-  // With explicit levels, bases whose SR mesh would exceed kMaxDensity times the input vertex
-  // count are skipped.
-  double base_tolerance = 0.004;
+  // Automatic base size: bases of K, 2K, 4K, ... vertices (K = kDefaultBaseVertices; up to a
+  // quarter of the input, which is the last candidate) are refined from the smallest up until one
+  // passes: no flipped face, at least accept_normal_share normal coefficients and a quick PSNR
+  // (RemeshReport::check_psnr_db) of at least accept_check_psnr_db; else the best one tried.
+  // Bases with a triangle pointing against the input are skipped; with explicit levels, so are
+  // bases whose SR mesh would exceed kMaxDensity times the input vertex count.
+  double accept_normal_share = 0.9;
+  double accept_check_psnr_db = 78;
+  // No collapse of the base complex may leave an input vertex farther than this fraction of the
+  // bbox diagonal from the simplified surface (0: no bound; < 0: kDefaultBaseMaxError with the
+  // automatic size, no bound with an explicit base_vertices, which is then met exactly), so a
+  // base may stay above its target size where thin parts (a tail, an ear) need vertices: normal
+  // piercing cannot bring back a feature the base misses.
+  double base_max_error = -1;
   // Piercing search along the normal: at most this many parent-edge lengths either side.
   double max_normal_distance = 1.0;
   // A piercing is valid only where its parameter point (MAPS parameterisation of the input over
@@ -84,7 +92,8 @@ struct AngleStatistics {
 };
 
 struct RemeshStageTimes {  // wall-clock seconds
-  double validate = 0, base = 0, regions = 0, refine = 0, evaluate = 0, total = 0;
+  double validate = 0, base = 0, regions = 0, refine = 0, check = 0, evaluate = 0, total = 0;
+  // regions, refine and check: summed over the base sizes tried
 };
 
 struct RemeshLevelReport {
@@ -94,6 +103,15 @@ struct RemeshLevelReport {
   uint32_t closest_point = 0;  // fallback: the closest input point (non-normal)
   uint32_t edge_midpoint = 0;  // fold repair: the parent edge's midpoint (non-normal)
   uint32_t relaxed = 0;  // orientation repair: relaxed tangentially, then projected (non-normal)
+};
+
+// One base size the automatic choice refined (RemeshOptions::accept_*).
+struct RemeshTrial {
+  uint32_t base_vertices = 0;
+  int levels = 0;
+  size_t flipped_faces = 0;
+  double normal_share = 0;
+  double check_psnr_db = 0;  // NaN where not measured (flipped faces or too few normal ones)
 };
 
 struct RemeshReport {
@@ -107,7 +125,13 @@ struct RemeshReport {
   // Under the unlifted Butterfly analysis of the output: share of odd vertices whose coefficient
   // has no tangential part (|tangential| <= 1e-9 bbox diagonal), and the normal energy share.
   double normal_share = 0, normal_energy_share = 0;
-  DistanceReport distance;  // input = REF, SR mesh = TEST (when evaluated)
+  // Quick two-sided error for the automatic base size: 200k area samples of the input against
+  // the SR mesh, at most 200k SR vertices against the input; the larger RMS distance as a PSNR
+  // (bbox diagonal peak). Cheaper than `distance`, and computed without the evaluation too;
+  // NaN where not needed (explicit base size, or the trial fails on flips or normal share).
+  double check_psnr_db = 0;
+  std::vector<RemeshTrial> trials;  // automatic base size: each size refined, smallest first
+  DistanceReport distance;          // input = REF, SR mesh = TEST (when evaluated)
   AngleStatistics base_angles, sr_angles;
   size_t flipped_faces = 0;     // normal opposite to the input's at the closest point
   size_t degenerate_faces = 0;  // zero area or smallest angle < 0.01 degree

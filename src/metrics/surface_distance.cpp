@@ -201,7 +201,13 @@ Result<DistanceReport> surface_distance(const TriMesh& ref, const TriMesh& test,
   if (!ref_index) return ref_index.error();
   auto test_index = SurfaceIndex::build(test, "TEST");
   if (!test_index) return test_index.error();
+  return surface_distance(ref, *ref_index, test, *test_index, options);
+}
 
+Result<DistanceReport> surface_distance(const TriMesh& ref, const SurfaceIndex& ref_index,
+                                        const TriMesh& test, const SurfaceIndex& test_index,
+                                        const DistanceOptions& options) {
+  if (options.threads < 0) return make_error(ErrorCode::kInvalidArgument, "threads must be >= 0");
   DistanceReport report;
   report.bbox_diagonal = bounding_box(ref.positions).diagonal();
   if (!std::isfinite(report.bbox_diagonal) || !(report.bbox_diagonal > 0))
@@ -215,9 +221,9 @@ Result<DistanceReport> surface_distance(const TriMesh& ref, const TriMesh& test,
   const double zero = 1e-13 * magnitude;
   const size_t ref_samples = options.samples ? options.samples : default_samples(ref);
   const size_t test_samples = options.samples ? options.samples : default_samples(test);
-  report.ref_to_test = directed(ref, *test_index, ref_samples, zero, options, nullptr);
+  report.ref_to_test = directed(ref, test_index, ref_samples, zero, options, nullptr);
   report.test_to_ref =
-      directed(test, *ref_index, test_samples, zero, options,
+      directed(test, ref_index, test_samples, zero, options,
                options.per_vertex_distance ? &report.test_vertex_distance : nullptr);
   report.rms = std::max(report.ref_to_test.rms, report.test_to_ref.rms);
   report.hausdorff = std::max(report.ref_to_test.max, report.test_to_ref.max);

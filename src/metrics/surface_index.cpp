@@ -23,6 +23,8 @@ using Primitive = CGAL::AABB_triangle_primitive<Kernel, Iterator>;
 using Traits = CGAL::AABB_traits<Kernel, Primitive>;
 using Tree = CGAL::AABB_tree<Traits>;
 
+constexpr size_t kMaxHintPoints = 1 << 18;
+
 Point to_point(const Vec3d& p) {
   return {p.x, p.y, p.z};
 }
@@ -66,7 +68,19 @@ Result<SurfaceIndex> SurfaceIndex::build(const TriMesh& mesh, const char* name) 
   }
   impl->tree.insert(impl->triangles.cbegin(), impl->triangles.cend());
   impl->tree.build();
-  impl->tree.accelerate_distance_queries();
+  // The hint KD-tree: on a large mesh one point of every k-th triangle, at most kMaxHintPoints
+  // (the full tree took seconds to build and saved little per query). Any point on the surface is
+  // a valid hint: the closest distance found is the same.
+  const size_t n = impl->triangles.size(), k = (n + kMaxHintPoints - 1) / kMaxHintPoints;
+  if (k <= 1) {
+    impl->tree.accelerate_distance_queries();
+  } else {
+    std::vector<Tree::Point_and_primitive_id> hints;
+    hints.reserve(n / k + 1);
+    for (size_t i = 0; i < n; i += k)
+      hints.emplace_back(impl->triangles[i].vertex(0), impl->triangles.cbegin() + i);
+    impl->tree.accelerate_distance_queries(hints.begin(), hints.end());
+  }
   return SurfaceIndex(std::move(impl));
 }
 

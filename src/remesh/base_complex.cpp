@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "maps.h"
@@ -35,29 +36,54 @@ Vec3d to_vec(const Point& p) {
   return {p.x(), p.y(), p.z()};
 }
 
+using InputIds = SurfaceMesh::Property_map<VertexIndex, uint32_t>;
+
+// The triangles around `v` as input vertex ids, in the mesh's orientation.
+std::vector<std::array<uint32_t, 3>> input_star(VertexIndex v, const SurfaceMesh& m,
+                                                const InputIds& ids) {
+  std::vector<std::array<uint32_t, 3>> star;
+  for (HalfedgeIndex h : CGAL::halfedges_around_target(m.halfedge(v), m)) {
+    if (m.is_border(h)) continue;
+    std::array<uint32_t, 3> t{};
+    int k = 0;
+    for (VertexIndex u : CGAL::vertices_around_face(h, m)) t[k++] = ids[u];
+    star.push_back(t);
+  }
+  return star;
+}
+
 // Half-edge collapse: try the end point nearer to Lindstrom-Turk's optimal point first, then the
 // other; always a boundary end point over an interior one, so boundaries keep their input
 // vertices. A candidate is refused when a remaining triangle of the star would turn by more than
 // kMaxTurn or get a smallest angle below min(kGoodAngle, the star's smallest angle before): the
-// collapses then never make the worst triangle around them worse than well-shaped.
+// collapses then never make the worst triangle around them worse than well-shaped. It is also
+// refused when an input vertex over the removed vertex's star (its MAPS points, and the vertex
+// itself) would end farther than `max_error` from the retriangulated star: a thin part (a tail,
+// an ear) then keeps base vertices, which Lindstrom-Turk's volume cost alone gives away, and
+// normal piercing cannot bring back what the base misses.
 class EndpointPlacement {
  public:
+  EndpointPlacement(const CollapseMap* map, const std::vector<Vec3d>* input, InputIds ids,
+                    double max_error)
+      : map_(map), input_(input), ids_(ids), max_error_sq_(max_error * max_error) {}
+
   template <class Profile>
   boost::optional<typename Profile::Point> operator()(const Profile& profile) const {
     const SurfaceMesh& m = profile.surface_mesh();
     const bool border0 = bool(CGAL::is_border(profile.v0(), m));
     const bool border1 = bool(CGAL::is_border(profile.v1(), m));
-    Point first = profile.p0(), second = profile.p1();
+    bool keep0 = true;  // first candidate: keep v0 (at p0), remove v1
     if (border0 != border1) {
-      if (border1) std::swap(first, second);
-      if (acceptable(profile, first)) return first;
+      keep0 = border0;
+      if (acceptable(profile, keep0)) return keep0 ? profile.p0() : profile.p1();
       return boost::none;
     }
     const boost::optional<Point> best = optimal_(profile);
-    if (best && CGAL::squared_distance(*best, second) < CGAL::squared_distance(*best, first))
-      std::swap(first, second);
-    if (acceptable(profile, first)) return first;
-    if (acceptable(profile, second)) return second;
+    if (best &&
+        CGAL::squared_distance(*best, profile.p1()) < CGAL::squared_distance(*best, profile.p0()))
+      keep0 = false;
+    if (acceptable(profile, keep0)) return keep0 ? profile.p0() : profile.p1();
+    if (acceptable(profile, !keep0)) return !keep0 ? profile.p0() : profile.p1();
     return boost::none;
   }
 
@@ -66,7 +92,8 @@ class EndpointPlacement {
   static constexpr double kMaxTurnCos = 0.5;          // 60 degrees
 
   template <class Profile>
-  static bool acceptable(const Profile& profile, const Point& q) {
+  bool acceptable(const Profile& profile, bool keep0) const {
+    const Point& q = keep0 ? profile.p0() : profile.p1();
     const auto& triangles = profile.triangles();
     auto it = triangles.begin();
     if (profile.left_face_exists()) ++it;
@@ -83,16 +110,52 @@ class EndpointPlacement {
       if (dot(n0, n1) < kMaxTurnCos) return false;
       after = std::max(after, min_angle_cos(a, nb, c));
     }
-    return after <= std::max(kGoodAngleCos, before);
+    if (after > std::max(kGoodAngleCos, before)) return false;
+    return within_error(m, keep0 ? profile.v1() : profile.v0(), keep0 ? profile.v0() : profile.v1(),
+                        q);
+  }
+
+  bool within_error(const SurfaceMesh& m, VertexIndex removed, VertexIndex kept,
+                    const Point& q) const {
+    if (!std::isfinite(max_error_sq_)) return true;
+    const uint32_t removed_id = ids_[removed], kept_id = ids_[kept];
+    std::vector<uint32_t> points{removed_id};
+    std::vector<Kernel::Triangle_3> fan;
+    for (const auto& t : input_star(removed, m, ids_)) {
+      map_->points_over(t[0], t[1], t[2], &points);
+      if (t[0] == kept_id || t[1] == kept_id || t[2] == kept_id) continue;  // vanishes
+      Point corner[3];
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d& p = (*input_)[t[k]];
+        corner[k] = t[k] == removed_id ? q : Point(p.x, p.y, p.z);
+      }
+      fan.emplace_back(corner[0], corner[1], corner[2]);
+    }
+    if (fan.empty()) return true;
+    for (uint32_t v : points) {
+      const Vec3d& p = (*input_)[v];
+      const Point point(p.x, p.y, p.z);
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& f : fan) {
+        nearest = std::min(nearest, CGAL::to_double(CGAL::squared_distance(point, f)));
+        if (nearest <= max_error_sq_) break;
+      }
+      if (nearest > max_error_sq_) return false;
+    }
+    return true;
   }
 
   SMS::LindstromTurk_placement<SurfaceMesh> optimal_;
+  const CollapseMap* map_;
+  const std::vector<Vec3d>* input_;
+  InputIds ids_;
+  double max_error_sq_;
 };
 
 // Keeps the input id of the surviving vertex, the vertex count for the stop predicate and the
 // MAPS parameterisation (the removed vertex's star, before the collapse).
 struct CollapseVisitor : SMS::Edge_collapse_visitor_base<SurfaceMesh> {
-  SurfaceMesh::Property_map<VertexIndex, uint32_t>* input_id = nullptr;
+  InputIds* input_id = nullptr;
   size_t* vertices = nullptr;
   CollapseMap* map = nullptr;
 
@@ -103,15 +166,7 @@ struct CollapseVisitor : SMS::Edge_collapse_visitor_base<SurfaceMesh> {
     const bool keep0 = *placement == profile.p0();
     const VertexIndex removed = keep0 ? profile.v1() : profile.v0();
     const VertexIndex kept = keep0 ? profile.v0() : profile.v1();
-    std::vector<std::array<uint32_t, 3>> star;
-    for (HalfedgeIndex h : CGAL::halfedges_around_target(m.halfedge(removed), m)) {
-      if (m.is_border(h)) continue;
-      std::array<uint32_t, 3> t{};
-      int k = 0;
-      for (VertexIndex v : CGAL::vertices_around_face(h, m)) t[k++] = (*input_id)[v];
-      star.push_back(t);
-    }
-    map->collapse((*input_id)[removed], (*input_id)[kept], star);
+    map->collapse((*input_id)[removed], (*input_id)[kept], input_star(removed, m, *input_id));
   }
 
   template <class Profile>
@@ -218,7 +273,7 @@ BaseComplex snapshot(const SurfaceMesh& simplified, const CollapseMap& collapsed
 
 Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
                                                       const std::vector<uint32_t>& targets,
-                                                      bool flip_edges) {
+                                                      bool flip_edges, double max_error) {
   SurfaceMesh sm;
   auto [input_id, created] = sm.add_property_map<VertexIndex, uint32_t>("v:input", 0);
   (void)created;
@@ -237,7 +292,7 @@ Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
   visitor.vertices = &vertices;
   CollapseMap map(input.positions);
   visitor.map = &map;
-  EndpointPlacement placement;
+  const EndpointPlacement placement(&map, &input.positions, input_id, max_error);
   std::vector<BaseComplex> bases;
   for (uint32_t target : targets) {
     const VertexCountStop stop{&vertices, target};

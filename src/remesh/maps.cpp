@@ -29,6 +29,12 @@ std::vector<uint32_t> CollapseMap::take(uint32_t a, uint32_t b, uint32_t c) {
   return out;
 }
 
+void CollapseMap::points_over(uint32_t a, uint32_t b, uint32_t c,
+                              std::vector<uint32_t>* out) const {
+  auto it = over_.find(key(a, b, c));
+  if (it != over_.end()) out->insert(out->end(), it->second.begin(), it->second.end());
+}
+
 namespace {
 
 // Barycentric coordinates of (px, py) in the 2-D triangle (a, b, c); false when degenerate.

@@ -38,6 +38,8 @@ class CollapseMap {
   void collapse(uint32_t removed, uint32_t kept, const std::vector<std::array<uint32_t, 3>>& star);
   // Before flipping the edge of triangles (a, b, c) and (b, a, d) into (a, d, c) and (d, b, c).
   void flip(uint32_t a, uint32_t b, uint32_t c, uint32_t d);
+  // Appends the input vertices parameterised over triangle (a, b, c) (oriented) to `out`.
+  void points_over(uint32_t a, uint32_t b, uint32_t c, std::vector<uint32_t>* out) const;
 
   // Per input vertex: the base face it lies on (kNoIndex if lost) and its barycentric
   // coordinates in that face's corner order. `base_input_vertex`: the input id of each base vertex.

@@ -7,9 +7,11 @@
 #include <fmt/format.h>
 
 #include <atomic>
-#include <bit>
 #include <chrono>
+#include <functional>
+#include <limits>
 #include <numbers>
+#include <optional>
 
 #include "remesh_internal.h"
 #include "srwave/mesh_io.h"
@@ -121,6 +123,193 @@ void coefficient_shares(const SrHierarchy& h, const std::vector<Vec3d>& position
   report.normal_energy_share = energy > 0 ? normal_energy / energy : 1.0;
 }
 
+// RMS distance to a surface of every `stride`-th point. No hint from the previous hit: it may
+// lie far away, which makes the tree search a large ball.
+double rms_distance(const std::vector<Vec3d>& points, size_t stride, const SurfaceIndex& surface) {
+  const size_t n = (points.size() + stride - 1) / stride;
+  const double sum = tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, n, 4096), 0.0,
+      [&](const tbb::blocked_range<size_t>& r, double acc) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+          const double d = surface.closest(points[i * stride]).distance;
+          acc += d * d;
+        }
+        return acc;
+      },
+      std::plus<>());
+  return std::sqrt(sum / static_cast<double>(std::max<size_t>(n, 1)));
+}
+
+// Points per direction of the quick check: area samples of the input against the SR mesh, SR
+// vertices (about area-uniform on a semi-regular mesh) against the input.
+constexpr size_t kCheckSamples = 200'000;
+
+// The largest distance of `points` to `mesh`.
+Result<double> max_distance(const std::vector<Vec3d>& points, const TriMesh& mesh) {
+  auto index = SurfaceIndex::build(mesh, "base complex");
+  if (!index) return index.error();
+  return tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, points.size(), 2048), 0.0,
+      [&](const tbb::blocked_range<size_t>& r, double worst) {
+        for (size_t i = r.begin(); i < r.end(); ++i)
+          worst = std::max(worst, index->closest(points[i]).distance);
+        return worst;
+      },
+      [](double x, double y) { return std::max(x, y); });
+}
+
+struct Validated {
+  TriMesh input;
+  std::optional<SurfaceIndex> index;
+  double diagonal = 0;
+};
+
+// One base size refined: the result, its finest mesh and that mesh's closest-point index.
+struct Trial {
+  RemeshResult result;
+  TriMesh sr;
+  std::optional<SurfaceIndex> sr_index;
+};
+
+// Regions, refinement and the quick check on one base complex; fills the trial's result (its
+// report's base, level, output, check and stage-time fields).
+Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const RemeshOptions& opt,
+                      const std::string& name,
+                      const std::function<void(const char*, double)>& progress, Trial& trial) {
+  RemeshResult& result = trial.result;
+  const TriMesh& input = v.input;
+  const SurfaceIndex& input_index = *v.index;
+  const uint32_t nv = static_cast<uint32_t>(input.positions.size());
+  RemeshReport& rep = result.report;
+  auto t = Clock::now();
+  result.base = std::move(base.mesh);
+  rep.base_vertices = static_cast<uint32_t>(result.base.positions.size());
+  rep.base_faces = static_cast<uint32_t>(result.base.triangles.size());
+  rep.base_flips = base.flips;
+  rep.levels = opt.levels ? opt.levels : default_levels(result.base, nv, opt);
+  auto h =
+      build_hierarchy(result.base.triangles, rep.base_vertices, rep.levels, name + " base complex");
+  if (!h) return h.error();
+  result.hierarchy = std::move(*h);
+  rep.seconds.base += seconds_since(t);
+
+  progress("regions", 0.15);
+  t = Clock::now();
+  auto base_index = SurfaceIndex::build(result.base, "base complex");
+  if (!base_index) return base_index.error();
+  // The input drawn on the base by the MAPS parameterisation: its faces' centroids give the
+  // regions, its index the parameter -> input map. Vertices it lost: their projection.
+  TriMesh param_mesh;
+  param_mesh.triangles = input.triangles;
+  param_mesh.positions.resize(nv);
+  for (uint32_t i = 0; i < nv; ++i) {
+    const uint32_t f = base.param_face.empty() ? kNoIndex : base.param_face[i];
+    if (f == kNoIndex) {
+      param_mesh.positions[i] = base_index->closest(input.positions[i]).point;
+      continue;
+    }
+    const Tri& tri = result.base.triangles[f];
+    const Vec3d& w = base.param_bary[i];
+    param_mesh.positions[i] = w.x * result.base.positions[tri[0]] +
+                              w.y * result.base.positions[tri[1]] +
+                              w.z * result.base.positions[tri[2]];
+  }
+  auto param_index = SurfaceIndex::build(param_mesh, "parameter mesh");
+  const remesh_detail::Regions regions =
+      remesh_detail::assign_regions(param_mesh, result.base, *base_index);
+  const remesh_detail::PiercingIndex piercing(input, regions, input_index,
+                                              param_index ? &param_mesh : nullptr);
+  rep.seconds.regions += seconds_since(t);
+
+  progress("refine", 0.2);
+  t = Clock::now();
+  remesh_detail::RefineInput in;
+  in.hierarchy = &result.hierarchy;
+  in.base = &result.base;
+  in.piercing = &piercing;
+  in.input_index = &input_index;
+  in.input = &input;
+  in.options = &opt;
+  if (param_index) {
+    in.param_mesh = &param_mesh;
+    in.param_index = &*param_index;
+  }
+  in.progress = [&](double f) { progress("refine", 0.2 + 0.6 * f); };
+  remesh_detail::Refined refined = remesh_detail::refine(in);
+  result.positions = std::move(refined.positions);
+  rep.level_reports = std::move(refined.levels);
+  rep.flipped_faces = refined.finest_flipped;
+  rep.sr_vertices = result.hierarchy.total_vertex_count();
+  rep.sr_faces = result.hierarchy.face_count.back();
+  rep.seconds.refine += seconds_since(t);
+
+  progress("check", 0.8);
+  t = Clock::now();
+  rep.base_angles = angle_statistics(result.base);
+  coefficient_shares(result.hierarchy, result.positions, v.diagonal, rep);
+  trial.sr = finest_mesh(result.hierarchy, result.positions);
+  rep.check_psnr_db = std::numeric_limits<double>::quiet_NaN();
+  // The distance check only where the cheaper ones pass (it needs the SR mesh's index).
+  if (opt.base_vertices || rep.flipped_faces > 0 || rep.normal_share < opt.accept_normal_share) {
+    rep.seconds.check += seconds_since(t);
+    return Ok{};
+  }
+  const TriMesh& sr = trial.sr;
+  auto sr_index = SurfaceIndex::build(sr, "SR mesh");
+  if (!sr_index) return sr_index.error();
+  const SurfaceSamples samples = sample_surface(input, kCheckSamples, 1);
+  const double rms =
+      std::max(rms_distance(samples.points, 1, *sr_index),
+               rms_distance(result.positions,
+                            std::max<size_t>(1, sr.positions.size() / kCheckSamples), input_index));
+  rep.check_psnr_db =
+      rms > 0 ? 20 * std::log10(v.diagonal / rms) : std::numeric_limits<double>::infinity();
+  trial.sr_index.emplace(std::move(*sr_index));
+  rep.seconds.check += seconds_since(t);
+  return Ok{};
+}
+
+// The evaluation of the chosen trial: two-sided distance, angles, degenerate faces.
+Status evaluate_output(const Validated& v, const RemeshOptions& opt, Trial& trial) {
+  const auto t = Clock::now();
+  RemeshReport& rep = trial.result.report;
+  const TriMesh& sr = trial.sr;
+  if (!trial.sr_index) {
+    auto index = SurfaceIndex::build(sr, "SR mesh");
+    if (!index) return index.error();
+    trial.sr_index.emplace(std::move(*index));
+  }
+  rep.sr_angles = angle_statistics(sr);
+  rep.degenerate_faces = check_faces(sr, v.input, *v.index, false).degenerate;
+  DistanceOptions d;
+  d.samples = opt.error_samples;
+  if (d.samples == 0 && sr.triangles.size() * kDefaultSamplesPerFace > kLargeOutputSamples)
+    d.samples = kLargeOutputSamples;
+  d.threads = opt.threads;
+  auto distance = surface_distance(v.input, *v.index, sr, *trial.sr_index, d);
+  if (!distance) return distance.error();
+  rep.distance = std::move(*distance);
+  rep.seconds.evaluate += seconds_since(t);
+  return Ok{};
+}
+
+// Order of the trials when none passes: fewer flipped faces, then enough normal coefficients,
+// then a higher quick PSNR (not measured: lowest).
+bool ranks_above(const RemeshReport& a, const RemeshReport& b, const RemeshOptions& opt) {
+  if (a.flipped_faces != b.flipped_faces) return a.flipped_faces < b.flipped_faces;
+  const bool normal_a = a.normal_share >= opt.accept_normal_share,
+             normal_b = b.normal_share >= opt.accept_normal_share;
+  if (normal_a != normal_b) return normal_a;
+  auto psnr = [](double x) { return std::isnan(x) ? -std::numeric_limits<double>::infinity() : x; };
+  return psnr(a.check_psnr_db) > psnr(b.check_psnr_db);
+}
+
+// The automatic base size's acceptance test (RemeshOptions::accept_*).
+bool acceptable(const RemeshReport& r, const RemeshOptions& opt) {
+  return r.flipped_faces == 0 && r.normal_share >= opt.accept_normal_share &&
+         r.check_psnr_db >= opt.accept_check_psnr_db;
+}
+
 Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std::string& name) {
   const auto start = Clock::now();
   auto progress = [&](const char* stage, double f) {
@@ -133,20 +322,20 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
     return make_error(ErrorCode::kInvalidArgument, "the normal search distance must be positive");
   SRWAVE_TRY(check_mesh_arrays(raw, name));
   if (raw.triangles.empty()) return make_error(ErrorCode::kInvalidMesh, name + ": no triangles");
-  const TriMesh input = compact(raw);
+  Validated v;
+  v.input = compact(raw);
+  const TriMesh& input = v.input;
   const uint32_t nv = static_cast<uint32_t>(input.positions.size());
   SRWAVE_TRY(build_connectivity(input.triangles, nv, name));
-  RemeshResult result;
-  RemeshReport& rep = result.report;
-  rep.input_vertices = nv;
-  rep.input_faces = static_cast<uint32_t>(input.triangles.size());
   auto input_index = SurfaceIndex::build(input, name.c_str());
   if (!input_index) return input_index.error();
-  rep.seconds.validate = seconds_since(start);
+  v.index.emplace(std::move(*input_index));
+  v.diagonal = bounding_box(input.positions).diagonal();
+  RemeshStageTimes seconds;
+  seconds.validate = seconds_since(start);
 
   progress("base complex", 0.0);
   auto t = Clock::now();
-  const double diagonal = bounding_box(input.positions).diagonal();
   std::vector<uint32_t> targets;
   if (opt.base_vertices) {
     targets.push_back(std::min(opt.base_vertices, nv));
@@ -157,122 +346,56 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
     for (uint32_t m = k; m <= cap && m <= k * 16; m *= 2) targets.insert(targets.begin(), m);
     if (targets.front() < cap && cap <= k * 32) targets.insert(targets.begin(), cap);
   }
-  auto bases = remesh_detail::build_base_complexes(input, targets, opt.flip_base_edges);
+  const double bound = opt.base_max_error >= 0 ? opt.base_max_error
+                       : opt.base_vertices     ? 0
+                                               : kDefaultBaseMaxError;
+  const double max_error = bound > 0 ? bound * v.diagonal : std::numeric_limits<double>::infinity();
+  auto bases = remesh_detail::build_base_complexes(input, targets, opt.flip_base_edges, max_error);
   if (!bases) return bases.error();
-  // From the smallest base up: the first one close enough to every input vertex.
-  size_t chosen = 0;
+  // Candidates from the smallest up; with explicit levels, those with an
+  // SR mesh of at most kMaxDensity times the input (the smallest base is always a candidate).
+  std::vector<size_t> candidates;
   for (size_t i = bases->size(); i-- > 0;) {
-    auto index = SurfaceIndex::build((*bases)[i].mesh, "base complex");
-    if (!index) return index.error();
-    std::atomic<uint64_t> worst{0};  // bit pattern of a non-negative double: ordered like it
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, nv, 2048),
-                      [&](const tbb::blocked_range<uint32_t>& r) {
-                        double w = 0;
-                        for (uint32_t v = r.begin(); v < r.end(); ++v)
-                          w = std::max(w, index->closest(input.positions[v]).distance);
-                        uint64_t bits = std::bit_cast<uint64_t>(w), cur = worst.load();
-                        while (bits > cur && !worst.compare_exchange_weak(cur, bits)) {
-                        }
-                      });
-    const double error = std::bit_cast<double>(worst.load()) / diagonal;
-    // With explicit levels, a base whose SR mesh would exceed kMaxDensity times the input is
-    // too large (the smallest one is always allowed).
-    if (opt.levels && i + 1 < bases->size() &&
-        sr_vertex_count((*bases)[i].mesh, opt.levels) > kMaxDensity * double(nv))
-      break;
-    // A base triangle pointing against the input passes that to all its descendants.
     const TriMesh& bm = (*bases)[i].mesh;
-    size_t flipped = 0;
-    for (const Tri& f : bm.triangles)
-      flipped += remesh_detail::flipped_against_input(bm.positions[f[0]], bm.positions[f[1]],
-                                                      bm.positions[f[2]], input, *input_index);
-    rep.base_error = error;
-    chosen = i;
-    if (rep.base_error <= opt.base_tolerance && flipped == 0) break;
+    if (i + 1 < bases->size() && bm.positions.size() == (*bases)[i + 1].mesh.positions.size())
+      continue;  // the error bound stopped the simplification above both targets
+    if (opt.levels && i + 1 < bases->size() &&
+        sr_vertex_count(bm, opt.levels) > kMaxDensity * double(nv))
+      break;
+    candidates.push_back(i);
   }
-  result.base = std::move((*bases)[chosen].mesh);
-  const std::vector<uint32_t> param_face = std::move((*bases)[chosen].param_face);
-  const std::vector<Vec3d> param_bary = std::move((*bases)[chosen].param_bary);
-  rep.base_vertices = static_cast<uint32_t>(result.base.positions.size());
-  rep.base_faces = static_cast<uint32_t>(result.base.triangles.size());
-  rep.base_flips = (*bases)[chosen].flips;
-  rep.levels = opt.levels ? opt.levels : default_levels(result.base, nv, opt);
-  auto h =
-      build_hierarchy(result.base.triangles, rep.base_vertices, rep.levels, name + " base complex");
-  if (!h) return h.error();
-  result.hierarchy = std::move(*h);
-  rep.seconds.base = seconds_since(t);
+  if (candidates.empty()) candidates.push_back(0);  // the largest
+  seconds.base = seconds_since(t);
 
-  progress("regions", 0.15);
-  t = Clock::now();
-  auto base_index = SurfaceIndex::build(result.base, "base complex");
-  if (!base_index) return base_index.error();
-  // The input drawn on the base by the MAPS parameterisation: its faces' centroids give the
-  // regions, its index the parameter -> input map. Vertices it lost: their projection.
-  TriMesh param_mesh;
-  param_mesh.triangles = input.triangles;
-  param_mesh.positions.resize(nv);
-  for (uint32_t v = 0; v < nv; ++v) {
-    const uint32_t f = param_face.empty() ? kNoIndex : param_face[v];
-    if (f == kNoIndex) {
-      param_mesh.positions[v] = base_index->closest(input.positions[v]).point;
-      continue;
-    }
-    const Tri& t = result.base.triangles[f];
-    const Vec3d& w = param_bary[v];
-    param_mesh.positions[v] = w.x * result.base.positions[t[0]] +
-                              w.y * result.base.positions[t[1]] + w.z * result.base.positions[t[2]];
+  // The smallest candidate whose refinement passes the acceptance test; else the best one tried.
+  std::optional<Trial> best;
+  std::vector<RemeshTrial> trials;
+  for (size_t n = 0; n < candidates.size(); ++n) {
+    const size_t i = candidates[n];
+    Trial trial;
+    RemeshReport& r = trial.result.report;
+    r.seconds = seconds;
+    auto base_error = max_distance(input.positions, (*bases)[i].mesh);
+    if (!base_error) return base_error.error();
+    r.base_error = *base_error / v.diagonal;
+    SRWAVE_TRY(refine_on_base(v, std::move((*bases)[i]), opt, name, progress, trial));
+    seconds = r.seconds;
+    trials.push_back({r.base_vertices, r.levels, r.flipped_faces, r.normal_share, r.check_psnr_db});
+    if (!best || ranks_above(r, best->result.report, opt)) best = std::move(trial);
+    if (opt.base_vertices || acceptable(best->result.report, opt)) break;
   }
-  auto param_index = SurfaceIndex::build(param_mesh, "parameter mesh");
-  const remesh_detail::Regions regions =
-      remesh_detail::assign_regions(param_mesh, result.base, *base_index);
-  const remesh_detail::PiercingIndex piercing(input, regions, *input_index,
-                                              param_index ? &param_mesh : nullptr);
-  rep.seconds.regions = seconds_since(t);
-
-  progress("refine", 0.2);
-  t = Clock::now();
-  remesh_detail::RefineInput in;
-  in.hierarchy = &result.hierarchy;
-  in.base = &result.base;
-  in.piercing = &piercing;
-  in.input_index = &*input_index;
-  in.input = &input;
-  in.options = &opt;
-  if (param_index) {
-    in.param_mesh = &param_mesh;
-    in.param_index = &*param_index;
-  }
-  in.progress = [&](double f) { progress("refine", 0.2 + 0.6 * f); };
-  remesh_detail::Refined refined = remesh_detail::refine(in);
-  result.positions = std::move(refined.positions);
-  rep.level_reports = std::move(refined.levels);
-  const size_t finest_flipped = refined.finest_flipped;
-  rep.sr_vertices = result.hierarchy.total_vertex_count();
-  rep.sr_faces = result.hierarchy.face_count.back();
-  rep.seconds.refine = seconds_since(t);
-
-  progress("evaluate", 0.8);
-  t = Clock::now();
-  rep.base_angles = angle_statistics(result.base);
   if (opt.evaluate) {
-    const TriMesh sr = finest_mesh(result.hierarchy, result.positions);
-    rep.sr_angles = angle_statistics(sr);
-    const Evaluation e = check_faces(sr, input, *input_index, false);
-    rep.flipped_faces = finest_flipped;
-    rep.degenerate_faces = e.degenerate;
-    coefficient_shares(result.hierarchy, result.positions, bounding_box(input.positions).diagonal(),
-                       rep);
-    DistanceOptions d;
-    d.samples = opt.error_samples;
-    if (d.samples == 0 && sr.triangles.size() * kDefaultSamplesPerFace > kLargeOutputSamples)
-      d.samples = kLargeOutputSamples;
-    d.threads = opt.threads;
-    auto distance = surface_distance(input, sr, d);
-    if (!distance) return distance.error();
-    rep.distance = std::move(*distance);
+    progress("evaluate", 0.9);
+    best->result.report.seconds = seconds;
+    SRWAVE_TRY(evaluate_output(v, opt, *best));
+    seconds = best->result.report.seconds;
   }
-  rep.seconds.evaluate = seconds_since(t);
+  RemeshResult result = std::move(best->result);
+  RemeshReport& rep = result.report;
+  rep.input_vertices = nv;
+  rep.input_faces = static_cast<uint32_t>(input.triangles.size());
+  rep.trials = std::move(trials);
+  rep.seconds = seconds;
   rep.seconds.total = seconds_since(start);
   progress("done", 1.0);
   return result;

@@ -39,10 +39,12 @@ struct BaseComplex {
 };
 
 // Topology-preserving half-edge collapses down to each of `targets` (decreasing vertex counts) in
-// turn, one base complex (after angle-raising flips) per target.
+// turn, one base complex (after angle-raising flips) per target. A collapse that would leave an
+// input vertex farther than `max_error` from the simplified surface is not made (infinity: no
+// bound), so a target may not be reached.
 Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
                                                       const std::vector<uint32_t>& targets,
-                                                      bool flip_edges);
+                                                      bool flip_edges, double max_error);
 
 // The input surface cut into regions, one per base triangle: input face f belongs to the base
 // triangle its centroid projects to. A new vertex may pierce the input only in the regions of the
