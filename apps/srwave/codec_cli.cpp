@@ -37,6 +37,11 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "remeshing: base complex vertices [default: the smallest of V/64, 2V/64, ... (at "
                   "least 64, at most V/4) within 1.5 % of the diagonal of every input vertex]")
       ->check(CLI::Range(4u, 1u << 24));
+  sub->add_option("--base-max-error", a->base_max_error,
+                  "remeshing: no base collapse may leave an input vertex farther than this from "
+                  "the base, in % of the bbox diagonal (keeps thin parts; 0: no bound)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--remesh", a->remesh,
                   "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
                   "never (SR input only)")
@@ -54,6 +59,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   RemeshOptions remesh;
   remesh.levels = a.levels;
   remesh.base_vertices = a.base_vertices;
+  remesh.base_max_error = a.base_max_error / 100;
   remesh.evaluate = false;
   remesh.threads = a.threads;
   auto in = load_sr_input(a.input, remesh, *policy);

@@ -20,6 +20,7 @@ struct CodecArgs {
   int base_bits = EncodeOptions{}.base_position_bits;
   int levels = 0;
   uint32_t base_vertices = 0;
+  double base_max_error = 0;  // percent of the diagonal; 0: no bound
 };
 // Registers IN and the options of CodecArgs on `sub`.
 void add_codec_options(CLI::App* sub, CodecArgs* a);
