@@ -2,8 +2,10 @@
 #include "codec/base_precision.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 
 #include "codec/base_mesh_coder.h"
 #include "srwave/draco_mesh.h"
@@ -12,7 +14,8 @@
 namespace srwave::codec {
 
 int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> positions,
-                              std::span<const RdCurve> curves, const Allocation& a, int fallback) {
+                              std::span<const RdCurve> curves, const Allocation& a,
+                              const EncodedBase& current) {
   // Everything coded: the error stays on the base vertices. Else the fine details near a base
   // vertex, which would absorb its error, are mostly cut (their coded precision is coarser than
   // that error): it spreads with the synthesis gain of every level, and the coded coarse details
@@ -27,25 +30,43 @@ int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> posit
   const DracoBase grid = draco_base(h, positions);
   const TriMesh& base = grid.mesh;
   const BoundingBox& box = grid.box;
-  int best = fallback;
-  double best_cost = INFINITY;
-  for (int bits : kBasePositionBitsCandidates) {
-    auto bytes = draco_encode(base, {.position_bits = bits});
-    if (!bytes) continue;
+  constexpr size_t kCandidates = std::size(kBasePositionBitsCandidates);
+  std::array<double, kCandidates> error{};
+  for (size_t i = 0; i < kCandidates; ++i) {
     // Draco rounds to a grid of step range / (2^bits - 1) from the box's corner.
-    const double step = grid.step(bits);
-    double error = 0;
+    const double step = grid.step(kBasePositionBitsCandidates[i]);
     for (const Vec3d& p : base.positions)
       for (int c = 0; c < 3; ++c) {
         const double x = p[c] - box.min[c];
         const double e = x - std::round(x / step) * step;
-        error += e * e;
+        error[i] += e * e;
       }
-    // No segment fits the budget: only the fixed part's size matters.
-    const double cost =
-        std::isfinite(slope) ? gain * error + slope * double(bytes->size()) : double(bytes->size());
-    if (cost < best_cost) best_cost = cost, best = bits;
   }
+  // The current base's size is known, and a candidate whose error term alone costs more than
+  // the best so far cannot win (slope * bytes >= 0): it needs no Draco run. Each cost is the
+  // number the full search computes, and ties still go to the first candidate.
+  const bool weighted = std::isfinite(slope) && slope >= 0;
+  std::array<double, kCandidates> cost;
+  cost.fill(INFINITY);
+  std::array<bool, kCandidates> coded{};
+  double best_cost = INFINITY;
+  auto evaluate = [&](size_t i, uint64_t bytes) {
+    // No segment fits the budget: only the fixed part's size matters.
+    cost[i] = std::isfinite(slope) ? gain * error[i] + slope * double(bytes) : double(bytes);
+    coded[i] = true;
+    best_cost = std::min(best_cost, cost[i]);
+  };
+  for (size_t i = 0; i < kCandidates; ++i)
+    if (kBasePositionBitsCandidates[i] == current.position_bits) evaluate(i, current.bytes.size());
+  for (size_t i = kCandidates; i-- > 0;) {  // finest grid (least error) first
+    if (coded[i] || (weighted && gain * error[i] > best_cost)) continue;
+    auto bytes = draco_encode(base, {.position_bits = kBasePositionBitsCandidates[i]});
+    if (bytes) evaluate(i, bytes->size());
+  }
+  int best = current.position_bits;
+  double chosen = INFINITY;
+  for (size_t i = 0; i < kCandidates; ++i)
+    if (cost[i] < chosen) chosen = cost[i], best = kBasePositionBitsCandidates[i];
   return best;
 }
 

@@ -4,6 +4,7 @@
 
 #include <span>
 
+#include "codec/base_mesh_coder.h"
 #include "codec/rate_allocation.h"
 #include "srwave/hierarchy.h"
 #include "srwave/vec3.h"
@@ -15,8 +16,10 @@ inline constexpr int kBasePositionBitsCandidates[] = {8, 9, 10, 11, 12, 14, 16};
 // The candidate bits with the least gain * (squared error of Draco's grid on the base vertices)
 // + slope * (Draco bytes), where the slope (distortion per byte) and the gain come from the
 // allocation `a` of the streams' `curves` at the file's budget. `h` and `positions` are the
-// caller's SR mesh; `fallback` is returned if Draco codes no candidate.
+// caller's SR mesh and `current` its base as encode_base_mesh coded it (its size is reused; its
+// bits are returned if Draco codes no candidate).
 int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> positions,
-                              std::span<const RdCurve> curves, const Allocation& a, int fallback);
+                              std::span<const RdCurve> curves, const Allocation& a,
+                              const EncodedBase& current);
 
 }  // namespace srwave::codec

@@ -448,7 +448,7 @@ int Encoder::choose_base_bits(uint64_t budget) const {
   const uint64_t coefficients =
       budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
   return choose_base_position_bits(input_h_, input_positions_, curves,
-                                   allocate(curves, coefficients), base_.position_bits);
+                                   allocate(curves, coefficients), base_);
 }
 
 void Encoder::write_fixed_chunks() {
