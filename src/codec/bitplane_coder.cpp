@@ -52,7 +52,7 @@ Status check_quantizer(const QuantizerOptions& q) {
 // squared error of the pass (in units of q^2).
 struct EncoderIo {
   ArithmeticEncoder coder;
-  std::vector<uint32_t> value;  // quantised magnitudes, 3 per entry
+  uint32_t* value = nullptr;  // quantised magnitudes, 3 per entry
   // The coefficients themselves (the caller's, 3 components per entry): signs and |x| / q come
   // from them when needed rather than from two more arrays of 3 per entry.
   const Vec3d* coefficients = nullptr;
@@ -217,6 +217,7 @@ struct StreamEncoder::State {
   Layout layout;
   const CoefficientTree* tree = nullptr;
   PlaneState plane_state;
+  std::vector<uint32_t> own_value;  // io.value when the caller gives no room
   EncoderIo io;
   Contexts contexts;
   EncodedCoefficients out;
@@ -237,7 +238,7 @@ StreamEncoder::StreamEncoder(StreamEncoder&&) noexcept = default;
 StreamEncoder& StreamEncoder::operator=(StreamEncoder&&) noexcept = default;
 
 Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
-                            const QuantizerOptions& quantizer) {
+                            const QuantizerOptions& quantizer, std::span<uint32_t> magnitudes) {
   SRWAVE_TRY(check_quantizer(quantizer));
   auto layout = make_layout(tree);
   if (!layout) return layout.error();
@@ -256,9 +257,13 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
   srwave::detail::renew_fresh(state.entry_plane, tree.size());
   state.reset(tree.size());
   EncoderIo& io = st.io;
-  srwave::detail::renew_fresh(io.value, n);
-
-  io.value.resize(n);
+  if (magnitudes.size() >= n) {
+    io.value = magnitudes.data();
+  } else {
+    srwave::detail::renew_fresh(st.own_value, n);
+    st.own_value.resize(n);
+    io.value = st.own_value.data();
+  }
   io.coefficients = coefficients.data();
   io.step = quantizer.step;
   io.state = &state;

@@ -228,9 +228,11 @@ class StreamEncoder {
   StreamEncoder(StreamEncoder&&) noexcept;
   StreamEncoder& operator=(StreamEncoder&&) noexcept;
 
-  // Quantises and codes the header; `tree` and `coefficients` must outlive the encoder.
+  // Quantises and codes the header; `tree` and `coefficients` must outlive the encoder, and so
+  // must `magnitudes` if given: room for the quantised magnitudes (3 per entry), so that a
+  // caller of many streams keeps them in one array (else the encoder allocates its own).
   Status start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
-               const QuantizerOptions& quantizer);
+               const QuantizerOptions& quantizer, std::span<uint32_t> magnitudes = {});
   int next_plane() const;        // -1: every plane coded
   void code_plane();             // the significance and refinement passes of next_plane()
   uint64_t bytes_bound() const;  // a prefix that decodes everything coded so far

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 
+#include "hierarchy/fresh_array.h"
+
 namespace srwave::codec {
 
 CodecFrames::CodecFrames(const SrHierarchy& h, const PatchTransform& t) : h_(h), c_(t.level) {
@@ -11,7 +13,7 @@ CodecFrames::CodecFrames(const SrHierarchy& h, const PatchTransform& t) : h_(h),
   anchor_normal_.resize(h.odd_count(c_ + 1));
   if (c_ + 2 > h.levels()) return;
   const uint32_t first = h.first_odd(c_ + 2), end = h.total_vertex_count();
-  anchor_.assign(end - first, UINT32_MAX);
+  srwave::detail::assign_fresh(anchor_, end - first, uint32_t{UINT32_MAX});
   for (uint32_t v = first; v < end; ++v) {
     if (t.vertex_stream[v] != kBorderStream) continue;
     // A border edge is half of a coarser border edge: its finer end is the odd one.

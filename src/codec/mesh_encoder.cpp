@@ -116,7 +116,8 @@ class Encoder {
   std::vector<Vec3d> local_;
   std::vector<uint32_t> slot_;
   std::vector<size_t> stream_offset_;
-  std::vector<Vec3d> positions_;  // scratch: the closed loop's and a cut's reconstruction
+  std::vector<uint32_t> magnitudes_;  // the stream encoders' quantised magnitudes, same order
+  std::vector<Vec3d> positions_;      // scratch: the closed loop's and a cut's reconstruction
   std::vector<double> weights_;
   double step_ = 0, diagonal_ = 0;
   std::vector<StreamLayout> layouts_;
@@ -268,10 +269,15 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
   const size_t n = layouts_.size();
   std::vector<StreamEncoder> coders(n);
   std::vector<std::optional<Error>> errors(n);
+  // The streams' quantised magnitudes in one array: one set of (huge) page faults.
+  srwave::detail::renew_fresh(magnitudes_, 3 * local_.size());
+  magnitudes_.resize(3 * local_.size());
   tbb::parallel_for(size_t{0}, n, [&](size_t s) {
-    const std::span<const Vec3d> coefficients(local_.data() + stream_offset_[s],
-                                              layouts_[s].vertices.size());
-    const Status started = coders[s].start(layouts_[s].tree, coefficients, {step_, 0.0});
+    const size_t entries = layouts_[s].vertices.size();
+    const std::span<const Vec3d> coefficients(local_.data() + stream_offset_[s], entries);
+    const std::span<uint32_t> magnitudes(magnitudes_.data() + 3 * stream_offset_[s], 3 * entries);
+    const Status started =
+        coders[s].start(layouts_[s].tree, coefficients, {step_, 0.0}, magnitudes);
     if (!started) errors[s] = started.error();
   });
   for (auto& e : errors)
