@@ -225,9 +225,11 @@ void Encoder::closed_loop() {
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), positions_.begin());
   CodecFrames frames(h, transform_);
   const double q = step_;
+  std::vector<double> inverse_weights;  // once per level, not per vertex
+  for (double w : weights_) inverse_weights.push_back(1.0 / w);
   reconstruct_levels(h, transform_.stencils, frames, positions_,
                      [&](int j, uint32_t v, const LocalFrame& f) {
-                       const double w = weights_[j - 1], inverse = 1.0 / w;
+                       const double w = weights_[j - 1], inverse = inverse_weights[j - 1];
                        const Vec3d l = to_local(f, detail_[v]) * w;
                        local_[slot_[v - first]] = l;
                        Vec3d deq;
@@ -345,8 +347,10 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
   local.assign(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
   // Streams written by this encoder always decode.
   (void)decode_streams(layouts_, bytes, {step_, 0.0}, local);
+  // The closed loop's scratch is not needed any more: its memory holds the reconstruction.
   return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
-                               base_.base_positions, local, weights_, {.threads = o_.threads});
+                               base_.base_positions, local, weights_, {.threads = o_.threads},
+                               std::move(positions_));
 }
 
 // Cuts the streams for `budget` bytes of file (UINT64_MAX: all), lays them out in layers and

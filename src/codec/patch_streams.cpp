@@ -130,15 +130,16 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
   return out;
 }
 
-std::vector<Vec3d> reconstruct_positions(const SrHierarchy& h, const PatchTransform& transform,
-                                         const Stencils& stencils,
-                                         std::span<const Vec3d> base_positions,
-                                         std::span<const Vec3d> local,
-                                         std::span<const double> weights,
-                                         const LiftingOptions& lifting) {
-  std::vector<Vec3d> data;
-  data.reserve(h.total_vertex_count());
-  advise_huge_pages(data);
+std::vector<Vec3d> reconstruct_positions(
+    const SrHierarchy& h, const PatchTransform& transform, const Stencils& stencils,
+    std::span<const Vec3d> base_positions, std::span<const Vec3d> local,
+    std::span<const double> weights, const LiftingOptions& lifting, std::vector<Vec3d> scratch) {
+  std::vector<Vec3d> data = std::move(scratch);
+  if (data.capacity() < h.total_vertex_count()) {
+    data = {};
+    data.reserve(h.total_vertex_count());
+    advise_huge_pages(data);
+  }
   data.resize(h.total_vertex_count());
   std::copy(base_positions.begin(), base_positions.end(), data.begin());
   CodecFrames frames(h, transform);

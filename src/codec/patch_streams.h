@@ -39,12 +39,14 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
                                                  std::span<Vec3d> local);
 
 // Positions of every level from the base positions and the weighted local coefficients
-// (`weights[j - 1]` = w_j).
+// (`weights[j - 1]` = w_j), written into the memory of `scratch` when it has room (contents
+// discarded): a caller's dead array of that size spares fresh pages.
 std::vector<Vec3d> reconstruct_positions(const SrHierarchy& h, const PatchTransform& transform,
                                          const Stencils& stencils,
                                          std::span<const Vec3d> base_positions,
                                          std::span<const Vec3d> local,
                                          std::span<const double> weights,
-                                         const LiftingOptions& lifting);
+                                         const LiftingOptions& lifting,
+                                         std::vector<Vec3d> scratch = {});
 
 }  // namespace srwave::codec
