@@ -119,7 +119,7 @@ DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions) {
 }
 
 Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                     int position_bits) {
+                                     int position_bits, EncodedBase* previous) {
   const DracoBase grid = draco_base(h, positions);
   const TriMesh& base = grid.mesh;
   Error last{ErrorCode::kInvalidMesh, "no attempt"};
@@ -143,16 +143,24 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
     }
     auto face_match = match_faces(base.triangles, decoded->triangles, *vertex_match);
     if (!face_match) return face_match.error();
-    auto hierarchy =
-        build_hierarchy(decoded->triangles, static_cast<uint32_t>(decoded->vertex_count()),
-                        h.levels(), "decoded base mesh");
-    if (!hierarchy) return hierarchy.error();
+    const auto vertices = static_cast<uint32_t>(decoded->vertex_count());
     EncodedBase out;
     out.bytes = std::move(bytes.value());
     out.position_bits = bits;
+    out.base_positions = std::move(decoded->positions);
+    // The hierarchy depends on the decoded faces only, the map on them and the vertex match.
+    if (previous && decoded->triangles == previous->hierarchy.base_triangles &&
+        previous->source_vertex.size() >= vertex_match->size() &&
+        std::equal(vertex_match->begin(), vertex_match->end(), previous->source_vertex.begin())) {
+      out.hierarchy = std::move(previous->hierarchy);
+      out.source_vertex = std::move(previous->source_vertex);
+      out.kept_previous = true;
+      return out;
+    }
+    auto hierarchy = build_hierarchy(decoded->triangles, vertices, h.levels(), "decoded base mesh");
+    if (!hierarchy) return hierarchy.error();
     out.source_vertex = map_hierarchy(h, *hierarchy, *vertex_match, std::move(face_match.value()));
     out.hierarchy = std::move(hierarchy.value());
-    out.base_positions = std::move(decoded->positions);
     return out;
   }
   return make_error(last.code,

@@ -21,6 +21,7 @@ struct EncodedBase {
   SrHierarchy hierarchy;                // the decoder's hierarchy
   std::vector<uint32_t> source_vertex;  // per vertex of `hierarchy`: vertex of the input one
   std::vector<Vec3d> base_positions;    // decoded (quantised) base positions, decoder order
+  bool kept_previous = false;           // hierarchy and source_vertex taken from `previous`
 };
 
 // The base (level 0) of an SR mesh as Draco codes it, and Draco's quantisation grid: a cube of
@@ -34,9 +35,11 @@ struct DracoBase {
 DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions);
 
 // Codes the base of `h` (positions in `h` order) at `position_bits` (raised by 2 up to 24 while
-// two base vertices share a quantisation cell).
+// two base vertices share a quantisation cell). `previous`, an earlier result for the same `h`
+// and positions, gives up its hierarchy and map when Draco orders the new base like its base
+// (they are what building them again would give).
 Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                     int position_bits);
+                                     int position_bits, EncodedBase* previous = nullptr);
 
 struct DecodedBase {
   SrHierarchy hierarchy;

@@ -130,11 +130,10 @@ class Encoder {
 // and everything built on it (only the coefficients depend on the quantised positions).
 Status Encoder::prepare_base(int bits) {
   auto t = Clock::now();
-  auto base = encode_base_mesh(input_h_, input_positions_, bits);
+  auto base =
+      encode_base_mesh(input_h_, input_positions_, bits, target_.empty() ? nullptr : &base_);
   if (!base) return base.error();
-  const bool same_order = !target_.empty() &&
-                          base->hierarchy.base_triangles == base_.hierarchy.base_triangles &&
-                          base->source_vertex == base_.source_vertex;
+  const bool same_order = base->kept_previous;
   base_ = std::move(base.value());
   if (!same_order) {
     const SrHierarchy& h = base_.hierarchy;
