@@ -40,6 +40,7 @@ struct CodedStream {
   const StreamLayout* layout = nullptr;
   EncodedCoefficients encoded;
   RdCurve curve;
+  bool all_planes = false;  // coded to its last plane (not stopped early for a budget)
 };
 
 // Estimated distortion of a stream cut after `bytes`: linear between the curve's points (a cut
@@ -116,8 +117,9 @@ class Encoder {
   std::vector<Vec3d> local_;
   std::vector<uint32_t> slot_;
   std::vector<size_t> stream_offset_;
-  std::vector<uint32_t> magnitudes_;  // the stream encoders' quantised magnitudes, same order
-  std::vector<Vec3d> positions_;      // scratch: the closed loop's and a cut's reconstruction
+  std::vector<uint32_t> magnitudes_;    // the stream encoders' quantised magnitudes, same order
+  std::vector<Vec3d> positions_;        // scratch: the closed loop's and a cut's reconstruction
+  bool closed_loop_positions_ = false;  // positions_ holds the closed loop's reconstruction
   std::vector<double> weights_;
   double step_ = 0, diagonal_ = 0;
   std::vector<StreamLayout> layouts_;
@@ -242,6 +244,7 @@ void Encoder::closed_loop() {
                        return from_local(f, deq * inverse);
                      },
                      {.threads = o_.threads});
+  closed_loop_positions_ = true;
 }
 
 // The RD curve of a stream coded so far (truncation point bytes are bounds until it is
@@ -330,6 +333,7 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
   streams_.assign(n, {});
   tbb::parallel_for(size_t{0}, n, [&](size_t s) {
     streams_[s].layout = &layouts_[s];
+    streams_[s].all_planes = coders[s].next_plane() < 0;
     streams_[s].encoded = coders[s].finish();
     streams_[s].curve = curve_of_points(streams_[s].encoded, streams_[s].encoded.bytes.size());
   });
@@ -338,6 +342,15 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
 }
 
 std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
+  // Every stream whole: the decoder's reconstruction is the closed loop's (same coefficients,
+  // frames and synthesis), still in positions_ unless an earlier cut took it.
+  bool whole = closed_loop_positions_;
+  for (size_t s = 0; s < streams_.size(); ++s)
+    whole = whole && streams_[s].all_planes && keep[s] == streams_[s].encoded.bytes.size();
+  if (whole) {
+    closed_loop_positions_ = false;
+    return std::move(positions_);
+  }
   std::vector<std::span<const uint8_t>> bytes(streams_.size());
   for (size_t s = 0; s < streams_.size(); ++s)
     bytes[s] = std::span<const uint8_t>(streams_[s].encoded.bytes).first(keep[s]);
@@ -347,6 +360,7 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
   // Streams written by this encoder always decode.
   (void)decode_streams(layouts_, bytes, {step_, 0.0}, local);
   // The closed loop's scratch is not needed any more: its memory holds the reconstruction.
+  closed_loop_positions_ = false;
   return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
                                base_.base_positions, local, weights_, {.threads = o_.threads},
                                std::move(positions_));
