@@ -119,12 +119,15 @@ DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions) {
 }
 
 Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                     int position_bits, EncodedBase* previous) {
+                                     int position_bits, EncodedBase* previous,
+                                     std::vector<uint8_t> coded) {
   const DracoBase grid = draco_base(h, positions);
   const TriMesh& base = grid.mesh;
   Error last{ErrorCode::kInvalidMesh, "no attempt"};
   for (int bits = position_bits; bits <= 24; bits += 2) {
-    auto bytes = draco_encode(base, {.position_bits = bits});
+    auto bytes = bits == position_bits && !coded.empty()
+                     ? Result<std::vector<uint8_t>>(std::move(coded))
+                     : draco_encode(base, {.position_bits = bits});
     if (!bytes) return bytes.error();
     auto decoded = draco_decode(*bytes);
     if (!decoded) return decoded.error();

@@ -37,9 +37,11 @@ DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions);
 // Codes the base of `h` (positions in `h` order) at `position_bits` (raised by 2 up to 24 while
 // two base vertices share a quantisation cell). `previous`, an earlier result for the same `h`
 // and positions, gives up its hierarchy and map when Draco orders the new base like its base
-// (they are what building them again would give).
+// (they are what building them again would give). `coded`, when not empty, is Draco's coding of
+// this base at `position_bits` (a caller that has it spares a run).
 Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                     int position_bits, EncodedBase* previous = nullptr);
+                                     int position_bits, EncodedBase* previous = nullptr,
+                                     std::vector<uint8_t> coded = {});
 
 struct DecodedBase {
   SrHierarchy hierarchy;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <iterator>
+#include <vector>
 
 #include "codec/base_mesh_coder.h"
 #include "srwave/draco_mesh.h"
@@ -15,7 +16,7 @@ namespace srwave::codec {
 
 int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> positions,
                               std::span<const RdCurve> curves, const Allocation& a,
-                              const EncodedBase& current) {
+                              const EncodedBase& current, std::vector<uint8_t>* chosen_bytes) {
   // Everything coded: the error stays on the base vertices. Else the fine details near a base
   // vertex, which would absorb its error, are mostly cut (their coded precision is coarser than
   // that error): it spreads with the synthesis gain of every level, and the coded coarse details
@@ -49,6 +50,7 @@ int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> posit
   std::array<double, kCandidates> cost;
   cost.fill(INFINITY);
   std::array<bool, kCandidates> coded{};
+  std::array<std::vector<uint8_t>, kCandidates> draco;
   double best_cost = INFINITY;
   auto evaluate = [&](size_t i, uint64_t bytes) {
     // No segment fits the budget: only the fixed part's size matters.
@@ -61,12 +63,17 @@ int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> posit
   for (size_t i = kCandidates; i-- > 0;) {  // finest grid (least error) first
     if (coded[i] || (weighted && gain * error[i] > best_cost)) continue;
     auto bytes = draco_encode(base, {.position_bits = kBasePositionBitsCandidates[i]});
-    if (bytes) evaluate(i, bytes->size());
+    if (!bytes) continue;
+    evaluate(i, bytes->size());
+    draco[i] = std::move(bytes.value());
   }
   int best = current.position_bits;
   double chosen = INFINITY;
   for (size_t i = 0; i < kCandidates; ++i)
-    if (cost[i] < chosen) chosen = cost[i], best = kBasePositionBitsCandidates[i];
+    if (cost[i] < chosen) {
+      chosen = cost[i], best = kBasePositionBitsCandidates[i];
+      if (chosen_bytes) *chosen_bytes = draco[i];
+    }
   return best;
 }
 

@@ -98,7 +98,7 @@ class Encoder {
   void write_fixed_chunks();
   Status encode_coefficient_streams(int bits, uint64_t max_bytes);
   uint64_t fixed_bytes() const;
-  int choose_base_bits(uint64_t budget) const;
+  int choose_base_bits(uint64_t budget);
   Result<uint64_t> psnr_budget(EncodedMesh* out);
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out);
   std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
@@ -108,6 +108,7 @@ class Encoder {
   const EncodeOptions& o_;
 
   EncodedBase base_;
+  std::vector<uint8_t> chosen_base_bytes_;  // Draco's coding at the chosen bits, if made there
   Segmentation segmentation_;
   PatchTransform transform_;
   std::vector<Vec3d> target_;  // SR input in decoder order (exact base)
@@ -132,8 +133,9 @@ class Encoder {
 // and everything built on it (only the coefficients depend on the quantised positions).
 Status Encoder::prepare_base(int bits) {
   auto t = Clock::now();
-  auto base =
-      encode_base_mesh(input_h_, input_positions_, bits, target_.empty() ? nullptr : &base_);
+  auto base = encode_base_mesh(input_h_, input_positions_, bits, target_.empty() ? nullptr : &base_,
+                               std::move(chosen_base_bytes_));
+  chosen_base_bytes_.clear();
   if (!base) return base.error();
   const bool same_order = base->kept_previous;
   base_ = std::move(base.value());
@@ -464,14 +466,14 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
   }
 }
 
-int Encoder::choose_base_bits(uint64_t budget) const {
+int Encoder::choose_base_bits(uint64_t budget) {
   std::vector<RdCurve> curves;
   for (const CodedStream& s : streams_) curves.push_back(s.curve);
   const uint64_t fixed = fixed_bytes() + streams_.size() * (kChunkIndex + 2);
   const uint64_t coefficients =
       budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
   return choose_base_position_bits(input_h_, input_positions_, curves,
-                                   allocate(curves, coefficients), base_);
+                                   allocate(curves, coefficients), base_, &chosen_base_bytes_);
 }
 
 void Encoder::write_fixed_chunks() {
