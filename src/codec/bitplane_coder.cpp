@@ -168,11 +168,11 @@ template <class Store>
 void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
                              const QuantizerOptions& quantizer, Store&& store) {
   if (!d.planes_decoded) return;
-  const uint8_t* const entry_plane = state.entry_plane.data();
-  const uint8_t* const sig = state.significant_plane.data();
-  const uint8_t* const negative = state.negative.data();
-  const int32_t* const magnitude = state.magnitude.data();
-  const uint32_t n = static_cast<uint32_t>(state.entry_plane.size());
+  const uint8_t* const entry_plane = state.entry_plane;
+  const uint8_t* const sig = state.significant_plane;
+  const uint8_t* const negative = state.negative;
+  const int32_t* const magnitude = state.magnitude;
+  const uint32_t n = static_cast<uint32_t>(state.entries);
   const bool complete = d.status.complete;
   for (uint32_t i = 0; i < n; ++i) {
     if (entry_plane[i] == kInsignificant) continue;
@@ -250,10 +250,6 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
 
   const size_t n = 3 * tree.size();
   PlaneState& state = st.plane_state;
-  srwave::detail::renew_fresh(state.magnitude, n);
-  srwave::detail::renew_fresh(state.significant_plane, n);
-  srwave::detail::renew_fresh(state.negative, n);
-  srwave::detail::renew_fresh(state.entry_plane, tree.size());
   state.reset(tree.size());
   EncoderIo& io = st.io;
   srwave::detail::renew_fresh(io.value, n);
@@ -347,12 +343,12 @@ Result<DecodedCoefficients> decode_coefficients(const CoefficientTree& tree,
   if (!d) return d.error();
   DecodedCoefficients out;
   out.coefficients.assign(tree.size(), Vec3d{});
+  out.quantized.assign(3 * tree.size(), 0);  // zero where nothing is significant
   reconstruct_significant(*d, state, quantizer, [&](uint32_t i, int c, double value) {
     out.coefficients[i][c] = value;
-    if (value < 0) state.magnitude[3 * i + c] = -state.magnitude[3 * i + c];
+    const int32_t m = state.magnitude[3 * i + c];
+    out.quantized[3 * i + c] = value < 0 ? -m : m;
   });
-  out.quantized = std::move(state.magnitude);
-  out.quantized.resize(3 * tree.size());  // the header was cut: nothing known, all zero
   out.planes = d->status.planes;
   out.complete_planes = d->status.complete_planes;
   out.complete = d->status.complete;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "codec/arithmetic_coder.h"
+#include "hierarchy/fresh_array.h"
 #include "srwave/codec.h"
 
 namespace srwave::codec {
@@ -40,23 +41,42 @@ struct Layout {
 };
 Result<Layout> make_layout(const CoefficientTree& tree);
 
-// What both sides know of every component (3 per entry).
+// What both sides know of every component (3 per entry), in one block of fresh memory.
+// Magnitudes and signs are read only where a component is significant, which writes them
+// first: reset() leaves them as they are.
 struct PlaneState {
-  std::vector<int32_t> magnitude;  // bits known so far (< 2^30; the decoder's output in place)
-  std::vector<uint8_t> significant_plane;
-  std::vector<uint8_t> negative;
+  int32_t* magnitude = nullptr;  // bits known so far (< 2^30; the decoder's output in place)
+  uint8_t* significant_plane = nullptr;
+  uint8_t* negative = nullptr;
   // Per entry: the plane at which its first component became significant (the highest of its
   // components' planes), kInsignificant before. One byte tells a pass what it needs of an
   // entry that has nothing significant, and of the parent's state for the entry decision.
-  std::vector<uint8_t> entry_plane;
-  explicit PlaneState(size_t entries = 0) { reset(entries); }
-  // The state before any pass, keeping the arrays' memory (a decoder of many streams reuses it).
-  void reset(size_t entries) {
-    magnitude.assign(3 * entries, 0);
-    significant_plane.assign(3 * entries, kInsignificant);
-    negative.assign(3 * entries, 0);
-    entry_plane.assign(entries, kInsignificant);
+  uint8_t* entry_plane = nullptr;
+  size_t entries = 0;
+
+  explicit PlaneState(size_t n = 0) { reset(n); }
+  // Room for n entries without a new block (a decoder of many streams sizes it once).
+  void reserve(size_t n) {
+    if (n <= capacity_) return;
+    block_ = srwave::detail::FreshArray<int32_t>((kEntryBytes * n + 3) / 4);
+    capacity_ = n;
   }
+  // The state before any pass.
+  void reset(size_t n) {
+    reserve(n);
+    entries = n;
+    magnitude = block_.data();
+    significant_plane = reinterpret_cast<uint8_t*>(magnitude + 3 * capacity_);
+    negative = significant_plane + 3 * capacity_;
+    entry_plane = negative + 3 * capacity_;
+    std::fill_n(significant_plane, 3 * n, kInsignificant);
+    std::fill_n(entry_plane, n, kInsignificant);
+  }
+
+ private:
+  static constexpr size_t kEntryBytes = 3 * sizeof(int32_t) + 3 + 3 + 1;
+  srwave::detail::FreshArray<int32_t> block_;
+  size_t capacity_ = 0;
 };
 
 struct PassContext {
@@ -97,10 +117,10 @@ template <class Io>
   Io& io = local.io;
   // Raw pointers in locals: the uint8_t stores below may alias anything, vectors' internals
   // included, so reading through the vectors would reload them after every store.
-  uint8_t* const sig = x.state.significant_plane.data();
-  uint8_t* const neg = x.state.negative.data();
-  uint8_t* const entry_plane = x.state.entry_plane.data();
-  int32_t* const magnitude = x.state.magnitude.data();
+  uint8_t* const sig = x.state.significant_plane;
+  uint8_t* const neg = x.state.negative;
+  uint8_t* const entry_plane = x.state.entry_plane;
+  int32_t* const magnitude = x.state.magnitude;
   const uint32_t* const parents = x.tree.parent.data();
   Contexts& ctx = x.contexts;
   const int max_level = x.layout.max_level;
@@ -168,9 +188,9 @@ template <class Io>
                                                    uint32_t& stop) {
   LocalIo<Io> local(source);
   Io& io = local.io;
-  const uint8_t* const sig = x.state.significant_plane.data();
-  const uint8_t* const entry_plane = x.state.entry_plane.data();
-  int32_t* const magnitude = x.state.magnitude.data();
+  const uint8_t* const sig = x.state.significant_plane;
+  const uint8_t* const entry_plane = x.state.entry_plane;
+  int32_t* const magnitude = x.state.magnitude;
   Contexts& ctx = x.contexts;
   for (const Run& run : x.layout.runs) {
     if (plane + 1 >= x.level_planes[run.level]) continue;  // nothing significant above yet

@@ -8,11 +8,12 @@ namespace srwave::codec {
 CodecFrames::CodecFrames(const SrHierarchy& h, const PatchTransform& t) : h_(h), c_(t.level) {
   if (c_ + 1 > h.levels()) return;
   anchor_first_ = h.first_odd(c_ + 1);
-  anchor_normal_.resize(h.odd_count(c_ + 1));
+  anchor_normal_ = srwave::detail::FreshArray<Vec3d>(h.odd_count(c_ + 1));
   if (c_ + 2 > h.levels()) return;
   const uint32_t first = h.first_odd(c_ + 2), end = h.total_vertex_count();
-  anchor_.assign(end - first, UINT32_MAX);
+  anchor_ = srwave::detail::FreshArray<uint32_t>(end - first);
   for (uint32_t v = first; v < end; ++v) {
+    anchor_[v - first] = UINT32_MAX;
     if (t.vertex_stream[v] != kBorderStream) continue;
     // A border edge is half of a coarser border edge: its finer end is the odd one.
     const auto& [a, b] = h.parent(v);

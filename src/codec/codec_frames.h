@@ -14,16 +14,16 @@
 // each frame is made where it is used.
 #pragma once
 
-#include <tbb/parallel_for.h>
-
 #include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
 
+#include "hierarchy/fresh_array.h"
 #include "srwave/hierarchy.h"
 #include "srwave/patch.h"
 #include "srwave/wavelet.h"
+#include "wavelet/lifting.h"
 
 namespace srwave::codec {
 
@@ -77,7 +77,7 @@ class CodecFrames {
   LocalFrame frame(int level, uint32_t v, std::span<const Vec3d> data) {
     const auto& [a, b] = h_.parent(v);
     const Vec3d edge = data[b] - data[a];
-    if (level >= c_ + 2 && !anchor_.empty()) {
+    if (level >= c_ + 2 && anchor_.size()) {
       const uint32_t anchor = anchor_[v - h_.first_odd(c_ + 2)];
       if (anchor != UINT32_MAX) return frame_from(anchor_normal_[anchor - anchor_first_], edge);
     }
@@ -89,26 +89,28 @@ class CodecFrames {
  private:
   const SrHierarchy& h_;
   int c_;
-  uint32_t anchor_first_ = 0;         // first_odd(c + 1)
-  std::vector<uint32_t> anchor_;      // per odd vertex id - first_odd(c + 2): anchor, or UINT32_MAX
-  std::vector<Vec3d> anchor_normal_;  // per odd vertex of level c + 1
+  uint32_t anchor_first_ = 0;  // first_odd(c + 1)
+  // Fresh memory: a decoder builds these once per file.
+  srwave::detail::FreshArray<uint32_t> anchor_;  // per odd vertex id - first_odd(c + 2): anchor,
+                                                 // or UINT32_MAX
+  srwave::detail::FreshArray<Vec3d> anchor_normal_;  // per odd vertex of level c + 1
 };
 
-// data = [base positions | anything]; level by level, frames are computed, the entries of the
-// level's odd vertices set to detail(level, v, frame) (a displacement in the global frame), and the
-// level synthesised. Afterwards data holds the positions of every level.
+// data = [base positions | anything]; level by level, frames are computed and the entries of
+// the level's odd vertices set to detail(level, v, frame) (a displacement in the global frame)
+// plus their prediction: the level's synthesis in the same pass. Afterwards data holds the
+// positions of every level.
 template <class Detail>
 void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFrames& frames,
                         std::span<Vec3d> data, Detail&& detail, const LiftingOptions& lifting) {
   for (int j = 1; j <= h.levels(); ++j) {
     frames.sum_normals(j, data);
     const uint32_t first = h.first_odd(j);
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(first, h.vertex_count[j], 4096),
-                      [&](const tbb::blocked_range<uint32_t>& r) {
-                        for (uint32_t v = r.begin(); v < r.end(); ++v)
-                          data[v] = detail(j, v, frames.frame(j, v, data));
-                      });
-    synthesize_level(h, stencils, j, data, lifting);
+    Vec3d* const x = data.data();
+    srwave::detail::predict_level(h, stencils, j, x, lifting, [&](uint32_t i, const Vec3d& p) {
+      const uint32_t v = first + i;
+      x[v] = detail(j, v, frames.frame(j, v, data)) + p;
+    });
   }
 }
 

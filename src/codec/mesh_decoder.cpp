@@ -149,10 +149,9 @@ Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o
   out.seconds.parse = seconds_since(start);
   auto t = Clock::now();
   std::vector<std::span<const uint8_t>> spans(bytes.begin(), bytes.end());
-  std::vector<Vec3d> local;
-  srwave::detail::assign_fresh(local, h.total_vertex_count(), Vec3d{0, 0, 0});
+  const srwave::detail::FreshArray<Vec3d> local(h.total_vertex_count());  // zeros
   auto decoded =
-      decode_streams(streams, spans, {model->header.step, model->header.rounding}, local);
+      decode_streams(streams, spans, {model->header.step, model->header.rounding}, local.span());
   if (!decoded) return make_error(ErrorCode::kCorrupt, name + ": " + decoded.error().message);
   out.seconds.entropy = seconds_since(t);
 
@@ -173,8 +172,8 @@ Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o
   }
   std::vector<double> weights(model->header.level_weights.begin(),
                               model->header.level_weights.end());
-  out.positions = reconstruct_positions(h, transform, *stencils, model->base.base_positions, local,
-                                        weights, {.threads = o.threads});
+  out.positions = reconstruct_positions(h, transform, *stencils, model->base.base_positions,
+                                        local.span(), weights, {.threads = o.threads});
   out.seconds.synthesis = seconds_since(t);
 
   for (size_t s = 0; s < streams.size(); ++s) {

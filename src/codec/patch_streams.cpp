@@ -4,35 +4,14 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
-
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
 #include "codec/bitplane_coder.h"
 #include "hierarchy/fresh_array.h"
 
 namespace srwave::codec {
-namespace {
-
-// The output array is the largest fresh allocation of a decode (24 bytes per SR vertex), and
-// touching it first costs a page fault per 4 KiB page, which on some virtual machines is more
-// than the synthesis itself. Transparent huge pages, where the kernel offers them on request
-// (Linux "madvise" mode), take one fault per 2 MiB. Call between reserve() and the first write.
-void advise_huge_pages(std::vector<Vec3d>& v) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr uintptr_t kHuge = uintptr_t{1} << 21;
-  const auto begin = (reinterpret_cast<uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
-  const auto end = reinterpret_cast<uintptr_t>(v.data() + v.capacity()) & ~(kHuge - 1);
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#else
-  (void)v;
-#endif
-}
-
-}  // namespace
 
 std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransform& t) {
   const uint32_t first = h.vertex_count[0], end = h.total_vertex_count();
@@ -111,8 +90,14 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
                                                  std::span<Vec3d> local) {
   std::vector<StreamDecode> out(layouts.size());
   std::vector<std::optional<Error>> errors(layouts.size());
-  // One decoder state per thread, reused from stream to stream.
-  tbb::enumerable_thread_specific<PlaneState> scratch;
+  // One decoder state per thread, sized once for the largest stream and reused.
+  size_t largest = 0;
+  for (const StreamLayout& l : layouts) largest = std::max(largest, l.vertices.size());
+  tbb::enumerable_thread_specific<PlaneState> scratch([largest] {
+    PlaneState s;
+    s.reserve(largest);
+    return s;
+  });
   tbb::parallel_for(size_t{0}, layouts.size(), [&](size_t s) {
     const StreamLayout& layout = layouts[s];
     if (bytes[s].empty()) return;  // nothing received: zeros
@@ -136,9 +121,9 @@ std::vector<Vec3d> reconstruct_positions(const SrHierarchy& h, const PatchTransf
                                          std::span<const Vec3d> local,
                                          std::span<const double> weights,
                                          const LiftingOptions& lifting) {
+  // The largest fresh allocation of a decode (24 bytes per SR vertex).
   std::vector<Vec3d> data;
-  data.reserve(h.total_vertex_count());
-  advise_huge_pages(data);
+  srwave::detail::reserve_fresh(data, h.total_vertex_count());
   data.resize(h.total_vertex_count());
   std::copy(base_positions.begin(), base_positions.end(), data.begin());
   CodecFrames frames(h, transform);
