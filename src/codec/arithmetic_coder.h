@@ -54,13 +54,18 @@ struct BitModel {
   uint16_t p0 = kHalf;
   uint16_t seen = 0;  // symbols coded, up to kAdaptSaturated
 
+  // Without branches on the bit, and a saturated model (nearly all, after the first symbols)
+  // takes the fixed shift without the table.
   void update(bool bit) {
-    const int shift = kAdaptShift[seen];
-    if (seen < kAdaptSaturated) ++seen;
-    if (bit)
-      p0 = static_cast<uint16_t>(p0 - (p0 >> shift));
-    else
-      p0 = static_cast<uint16_t>(p0 + ((kProbabilityOne - p0) >> shift));
+    int shift = kMaxAdaptShift;
+    if (seen < kAdaptSaturated) [[unlikely]] {
+      shift = kAdaptShift[seen];
+      ++seen;
+    }
+    // p0 - (p0 >> shift) after a 1, p0 + ((2^16 - p0) >> shift) after a 0.
+    const uint32_t mask = 0u - uint32_t{bit};
+    const uint32_t step = (((kProbabilityOne - p0) & ~mask) | (p0 & mask)) >> shift;
+    p0 = static_cast<uint16_t>(p0 + ((step ^ mask) - mask));
   }
 };
 
@@ -130,9 +135,47 @@ class ArithmeticDecoder {
       if (!stopped_) model.update(bit);
       return bit;
     }
-    const bool bit = decode_far_from_end(model.p0);
+    return decode_fast(range_, code_, pos_, data_.data(), model);
+  }
+
+  // decode_running while the next two bytes exist (pos + 2 <= size), on a caller's copy of the
+  // state: separate scalars, which a decoding loop keeps in registers. Every byte read so far
+  // was real: no slack, and the at most two renormalisation steps (both sub-ranges are at least
+  // 256, as 1 <= p0 < 2^16) read without bounds checks. The same arithmetic as the general
+  // path, which alone can stop: code < range holds before (checked when the first bytes are
+  // read, kept by every step) and so after, as code - bound < range - bound, code < bound and
+  // (code << 8) + 255 < range << 8.
+  [[gnu::always_inline]] static bool decode_fast(uint32_t& range, uint32_t& code, uint64_t& pos,
+                                                 const uint8_t* data, BitModel& model) {
+    const bool bit = decode_fast_with(range, code, pos, data, model.p0);
     model.update(bit);
     return bit;
+  }
+  // decode_fast without a model (probability p0 of a 0).
+  [[gnu::always_inline]] static bool decode_fast_with(uint32_t& range, uint32_t& code,
+                                                      uint64_t& pos, const uint8_t* data,
+                                                      uint32_t p0) {
+    const uint32_t bound = (range >> kProbabilityBits) * p0;
+    const bool bit = code >= bound;
+    narrow(bit, bound, range, code);
+    if (range < (1u << 24)) {
+      range <<= 8;
+      code = (code << 8) | data[pos++];
+      if (range < (1u << 24)) {
+        range <<= 8;
+        code = (code << 8) | data[pos++];
+      }
+    }
+    return bit;
+  }
+  // The state decode_fast works on, for a caller that hands it back and forth.
+  uint32_t range() const { return range_; }
+  uint32_t code() const { return code_; }
+  std::span<const uint8_t> data() const { return data_; }
+  void set_state(uint32_t range, uint32_t code, uint64_t pos) {
+    range_ = range;
+    code_ = code;
+    pos_ = pos;
   }
 
   // A decision was not determined by the available bytes (or the stream is corrupt): the
@@ -151,31 +194,16 @@ class ArithmeticDecoder {
   bool decode_running_with(uint32_t p0) {
     if (pos_ + 2 > data_.size()) [[unlikely]]
       return decode_near_end(p0);
-    return decode_far_from_end(p0);
+    return decode_fast_with(range_, code_, pos_, data_.data(), p0);
   }
   // The sub-interval of `bit`: [bound, range) for 1, [0, bound) for 0.
-  void narrow(bool bit, uint32_t bound) {
+  static void narrow(bool bit, uint32_t bound, uint32_t& range, uint32_t& code) {
     if (bit) {
-      code_ -= bound;
-      range_ -= bound;
+      code -= bound;
+      range -= bound;
     } else {
-      range_ = bound;
+      range = bound;
     }
-  }
-  // While the next two bytes exist, every byte read so far was real: no slack, and the at most
-  // two renormalisation steps (both sub-ranges are at least 256, as 1 <= p0 < 2^16) read
-  // without bounds checks. The same arithmetic as the general path, which alone can stop: here
-  // code < range holds before (checked when the first bytes are read, kept by every step) and
-  // so after, as code - bound < range - bound, code < bound and (code << 8) + 255 < range << 8.
-  bool decode_far_from_end(uint32_t p0) {
-    const uint32_t bound = (range_ >> kProbabilityBits) * p0;
-    const bool bit = code_ >= bound;
-    narrow(bit, bound);
-    while (range_ < (1u << 24)) {
-      range_ <<= 8;
-      code_ = (code_ << 8) | data_[pos_++];
-    }
-    return bit;
   }
   // The general path: some byte read so far or next may lie past the end.
   bool decode_near_end(uint32_t p0) {
@@ -186,7 +214,7 @@ class ArithmeticDecoder {
       stopped_ = true;
       return false;
     }
-    narrow(bit, bound);
+    narrow(bit, bound, range_, code_);
     while (range_ < (1u << 24)) {
       range_ <<= 8;
       code_ = (code_ << 8) | next_byte();

@@ -93,15 +93,57 @@ struct EncoderIo {
   }
 };
 
-// The passes return at the first stopped(), so the decoder is always running when called.
+// The passes return at the first stopped(), so the decoder is always running when called. The
+// range decoder's state is kept here as scalars, which a pass's local copy holds in registers;
+// the decoder object gets it only for the general path near the end of the data (by value: the
+// copy never escapes) and when the passes are done (sync).
 struct DecoderIo {
-  ArithmeticDecoder coder;
-  bool code(BitModel& m, uint32_t, int) { return coder.decode_running(m); }
-  bool code_any(BitModel& m, uint32_t, int) { return coder.decode_running(m); }
-  bool code_sign(BitModel& m, uint32_t) { return coder.decode_running(m); }
-  bool stopped() const { return coder.stopped(); }
+  ArithmeticDecoder* coder;
+  const uint8_t* data;
+  uint64_t size;
+  uint32_t range, value;  // the decoder's range and code
+  uint64_t pos;
+  bool stop = false;
+
+  explicit DecoderIo(ArithmeticDecoder& c)
+      : coder(&c),
+        data(c.data().data()),
+        size(c.data().size()),
+        range(c.range()),
+        value(c.code()),
+        pos(c.bytes_read()),
+        stop(c.stopped()) {}
+  void sync() const { coder->set_state(range, value, pos); }
+
+  bool bit(BitModel& m) {
+    if (pos + 2 <= size) [[likely]]
+      return ArithmeticDecoder::decode_fast(range, value, pos, data, m);
+    const NearEnd r = near_end(*coder, range, value, pos, m);
+    range = r.range;
+    value = r.code;
+    pos = r.pos;
+    stop = r.stopped;
+    return r.bit;
+  }
+  bool code(BitModel& m, uint32_t, int) { return bit(m); }
+  bool code_any(BitModel& m, uint32_t, int) { return bit(m); }
+  bool code_sign(BitModel& m, uint32_t) { return bit(m); }
+  bool stopped() const { return stop; }
   void significant(uint32_t, int) {}
   void refined(uint32_t, int, int32_t) {}
+
+ private:
+  struct NearEnd {
+    uint32_t range, code;
+    uint64_t pos;
+    bool bit, stopped;
+  };
+  [[gnu::noinline]] static NearEnd near_end(ArithmeticDecoder& coder, uint32_t range, uint32_t code,
+                                            uint64_t pos, BitModel& m) {
+    coder.set_state(range, code, pos);
+    const bool bit = coder.decode_running(m);
+    return {coder.range(), coder.code(), coder.bytes_read(), bit, coder.stopped()};
+  }
 };
 
 // The header and the passes of a decoder; `state` is left as the passes leave it (untouched
@@ -122,28 +164,29 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
 
   PassesDecoded out;
   StreamStatus& st = out.status;
-  DecoderIo io{ArithmeticDecoder(bytes)};
+  ArithmeticDecoder coder(bytes);
   std::vector<uint8_t> level_planes(layout->max_level + 1, 0);
   int planes = 0;
-  for (int j = 1; j <= layout->max_level && !io.stopped(); ++j) {
+  for (int j = 1; j <= layout->max_level && !coder.stopped(); ++j) {
     if (!layout->present[j]) continue;
-    const uint32_t v = io.coder.decode_raw_bits(format::kBitplaneHeaderBits);
-    if (io.stopped()) break;
+    const uint32_t v = coder.decode_raw_bits(format::kBitplaneHeaderBits);
+    if (coder.stopped()) break;
     if (v > format::kBitplaneMaxPlanes)
       return make_error(ErrorCode::kCorrupt, "coefficient stream: level " + std::to_string(j) +
                                                  " declares " + std::to_string(v) + " bit planes");
     level_planes[j] = static_cast<uint8_t>(v);
     planes = std::max<int>(planes, v);
   }
-  st.bytes_read = std::min<uint64_t>(io.coder.bytes_read(), bytes.size());
-  st.corrupt = io.coder.corrupt();
-  if (io.stopped()) return out;  // header cut: nothing known, all zero
+  st.bytes_read = std::min<uint64_t>(coder.bytes_read(), bytes.size());
+  st.corrupt = coder.corrupt();
+  if (coder.stopped()) return out;  // header cut: nothing known, all zero
   st.planes = planes;
   out.planes_decoded = true;
 
   state.reset(tree.size());
   auto contexts = std::make_unique<Contexts>();
   const PassContext x{tree, *layout, level_planes, state, *contexts};
+  DecoderIo io(coder);
   for (int p = planes - 1; p >= 0; --p) {
     if (!significance_pass(io, x, p, out.stop)) {
       out.stop_plane = p;
@@ -157,8 +200,9 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
   }
   st.complete = out.stop_plane < 0;
   st.complete_planes = st.complete ? planes : planes - 1 - out.stop_plane;
-  st.corrupt = io.coder.corrupt();
-  st.bytes_read = std::min<uint64_t>(io.coder.bytes_read(), bytes.size());
+  io.sync();
+  st.corrupt = coder.corrupt();
+  st.bytes_read = std::min<uint64_t>(coder.bytes_read(), bytes.size());
   return out;
 }
 
