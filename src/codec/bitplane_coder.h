@@ -124,6 +124,10 @@ template <class Io>
   const uint32_t* const parents = x.tree.parent.data();
   Contexts& ctx = x.contexts;
   const int max_level = x.layout.max_level;
+  // parent_state() of every significance plane for this plane: a load instead of two compares.
+  uint8_t parent_state_of[256];
+  for (int sp = 0; sp < 256; ++sp)
+    parent_state_of[sp] = static_cast<uint8_t>(parent_state(static_cast<uint8_t>(sp), plane));
   for (const Run& run : x.layout.runs) {
     const int top = x.level_planes[run.level];
     if (plane >= top) continue;
@@ -139,7 +143,7 @@ template <class Io>
       if (entry_plane[i] == kInsignificant) {
         // One decision for the usual case: the whole entry stays insignificant. Context: the
         // parent's state, the maximum over its components.
-        const int ps = parent == kNoParent ? 0 : parent_state(entry_plane[parent], plane);
+        const int ps = parent == kNoParent ? 0 : parent_state_of[entry_plane[parent]];
         BitModel& m = vertex_models[ps * kLevelBuckets * kPlaneBuckets];
         const bool any = io.code_any(m, i, plane);
         if (io.stopped()) return stop = base, false;
@@ -154,7 +158,7 @@ template <class Io>
         const uint8_t parent_sp = parent == kNoParent ? kInsignificant : sig[3 * parent + c];
         bool bit = true;
         if (!(implied && c == 2 && count == 0)) {
-          const int ps = parent == kNoParent ? 0 : parent_state(parent_sp, plane);
+          const int ps = parent == kNoParent ? 0 : parent_state_of[parent_sp];
           const int others = std::min(count, kOtherStates - 1);
           BitModel& m =
               ctx.significance[(((c * kParentStates + ps) * kOtherStates + others) * kLevelBuckets +
