@@ -19,6 +19,10 @@
 #include <span>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "hierarchy/fresh_array.h"
 #include "srwave/hierarchy.h"
 #include "srwave/patch.h"
@@ -85,8 +89,70 @@ class CodecFrames {
     if (level == c_ + 1) anchor_normal_[v - anchor_first_] = n;
     return frame_from(n, edge);
   }
+  // frame() of v and v + 1 into f[0], f[1]. With SSE2 in two lanes where neither vertex takes
+  // an anchor's normal or records one and neither tangent is degenerate: each lane does the
+  // scalar operations in the same order, so the same bits, with half the square roots and
+  // divisions (whose latency bounds the scalar frame).
+  void frame_pair(int level, uint32_t v, std::span<const Vec3d> data, LocalFrame f[2]) {
+#if defined(__SSE2__)
+    if (level != c_ + 1 &&
+        (level < c_ + 2 || !anchor_.size() ||
+         (anchor_[v - h_.first_odd(c_ + 2)] == UINT32_MAX &&
+          anchor_[v + 1 - h_.first_odd(c_ + 2)] == UINT32_MAX)) &&
+        frame_pair_sse2(v, data, f))
+      return;
+#endif
+    f[0] = frame(level, v, data);
+    f[1] = frame(level, v + 1, data);
+  }
 
  private:
+#if defined(__SSE2__)
+  // Lanes: v, v + 1. False (nothing written) if a tangent is degenerate.
+  bool frame_pair_sse2(uint32_t v, std::span<const Vec3d> data, LocalFrame f[2]) const {
+    const Vec3d &m0 = data[v], &m1 = data[v + 1];
+    const auto& [a0, b0] = h_.parent(v);
+    const auto& [a1, b1] = h_.parent(v + 1);
+    auto lanes = [](double lo, double hi) { return _mm_set_pd(hi, lo); };
+    auto dot = [](__m128d x0, __m128d y0, __m128d z0, __m128d x1, __m128d y1, __m128d z1) {
+      return _mm_add_pd(_mm_add_pd(_mm_mul_pd(x0, x1), _mm_mul_pd(y0, y1)), _mm_mul_pd(z0, z1));
+    };
+    // normalized(): a * (1 / |a|) where |a| > 0, else zero.
+    auto normalize = [&](__m128d& x, __m128d& y, __m128d& z) {
+      const __m128d len = _mm_sqrt_pd(dot(x, y, z, x, y, z));
+      const __m128d inv = _mm_div_pd(_mm_set1_pd(1.0), len);
+      const __m128d keep = _mm_cmpgt_pd(len, _mm_setzero_pd());
+      x = _mm_and_pd(_mm_mul_pd(x, inv), keep);
+      y = _mm_and_pd(_mm_mul_pd(y, inv), keep);
+      z = _mm_and_pd(_mm_mul_pd(z, inv), keep);
+    };
+    __m128d nx = lanes(m0.x, m1.x), ny = lanes(m0.y, m1.y), nz = lanes(m0.z, m1.z);
+    normalize(nx, ny, nz);
+    const Vec3d &pa0 = data[a0], &pb0 = data[b0], &pa1 = data[a1], &pb1 = data[b1];
+    const __m128d ex = _mm_sub_pd(lanes(pb0.x, pb1.x), lanes(pa0.x, pa1.x));
+    const __m128d ey = _mm_sub_pd(lanes(pb0.y, pb1.y), lanes(pa0.y, pa1.y));
+    const __m128d ez = _mm_sub_pd(lanes(pb0.z, pb1.z), lanes(pa0.z, pa1.z));
+    // frame_from: t = normalized(edge - dot(edge, n) n), bitangent n x t.
+    const __m128d d = dot(ex, ey, ez, nx, ny, nz);
+    __m128d tx = _mm_sub_pd(ex, _mm_mul_pd(nx, d));
+    __m128d ty = _mm_sub_pd(ey, _mm_mul_pd(ny, d));
+    __m128d tz = _mm_sub_pd(ez, _mm_mul_pd(nz, d));
+    normalize(tx, ty, tz);
+    if (_mm_movemask_pd(_mm_cmpeq_pd(dot(tx, ty, tz, tx, ty, tz), _mm_setzero_pd()))) return false;
+    const __m128d bx = _mm_sub_pd(_mm_mul_pd(ny, tz), _mm_mul_pd(nz, ty));
+    const __m128d by = _mm_sub_pd(_mm_mul_pd(nz, tx), _mm_mul_pd(nx, tz));
+    const __m128d bz = _mm_sub_pd(_mm_mul_pd(nx, ty), _mm_mul_pd(ny, tx));
+    auto store = [](Vec3d& lo, Vec3d& hi, __m128d x, __m128d y, __m128d z) {
+      _mm_storel_pd(&lo.x, x), _mm_storel_pd(&lo.y, y), _mm_storel_pd(&lo.z, z);
+      _mm_storeh_pd(&hi.x, x), _mm_storeh_pd(&hi.y, y), _mm_storeh_pd(&hi.z, z);
+    };
+    store(f[0].normal, f[1].normal, nx, ny, nz);
+    store(f[0].tangent, f[1].tangent, tx, ty, tz);
+    store(f[0].bitangent, f[1].bitangent, bx, by, bz);
+    return true;
+  }
+#endif
+
   const SrHierarchy& h_;
   int c_;
   uint32_t anchor_first_ = 0;  // first_odd(c + 1)
@@ -107,9 +173,26 @@ void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFra
     frames.sum_normals(j, data);
     const uint32_t first = h.first_odd(j);
     Vec3d* const x = data.data();
-    srwave::detail::predict_level(h, stencils, j, x, lifting, [&](uint32_t i, const Vec3d& p) {
-      const uint32_t v = first + i;
-      x[v] = detail(j, v, frames.frame(j, v, data)) + p;
+    using srwave::detail::kRowBlock;
+    srwave::detail::for_each_row_block(h.odd_count(j), lifting, [&](uint32_t begin, uint32_t end) {
+      double d[3 * kRowBlock];  // a block's details (not Vec3d: its members would be zeroed)
+      auto keep = [&](uint32_t i, const LocalFrame& f) {
+        const Vec3d v = detail(j, first + i, f);
+        double* out = d + 3 * (i - begin);
+        out[0] = v.x, out[1] = v.y, out[2] = v.z;
+      };
+      uint32_t i = begin;
+      for (LocalFrame f[2]; i + 2 <= end; i += 2) {
+        frames.frame_pair(j, first + i, data, f);
+        keep(i, f[0]);
+        keep(i + 1, f[1]);
+      }
+      if (i < end) keep(i, frames.frame(j, first + i, data));
+      auto row = [&](uint32_t r, const Vec3d& p) {
+        const double* v = d + 3 * (r - begin);
+        x[first + r] = Vec3d{v[0], v[1], v[2]} + p;
+      };
+      srwave::detail::predict_rows(h, stencils, j, x, begin, end, row);
     });
   }
 }

@@ -8,12 +8,16 @@ template <bool kAnalysis>
 void lift_level(const SrHierarchy& h, const Stencils& s, int level, std::span<Vec3d> data,
                 const LiftingOptions& options) {
   Vec3d* const odd = data.data() + s.levels[level - 1].first_odd;
-  detail::predict_level(h, s, level, data.data(), options, [odd](uint32_t i, const Vec3d& p) {
+  auto row = [odd](uint32_t i, const Vec3d& p) {
     if constexpr (kAnalysis)
       odd[i] -= p;
     else
       odd[i] += p;
-  });
+  };
+  detail::for_each_row_block(s.levels[level - 1].odd_count, options,
+                             [&](uint32_t begin, uint32_t end) {
+                               detail::predict_rows(h, s, level, data.data(), begin, end, row);
+                             });
 }
 
 }  // namespace

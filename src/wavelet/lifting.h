@@ -4,13 +4,15 @@
 // has its own branch with constant weights.
 //
 // A caller gets each row's prediction p and does what it wants with it: analysis subtracts it,
-// synthesis adds it, the codec's reconstruction sets the row to its detail plus p in the same
-// pass (the same sum as synthesising afterwards, without a second pass over the level).
+// synthesis adds it, the codec's reconstruction sets the row to its detail plus p, block by
+// block (the same sum as synthesising afterwards, without a second pass over the level).
 #pragma once
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+
+#include <algorithm>
 
 #include "srwave/wavelet.h"
 
@@ -48,21 +50,22 @@ void predict_rows(const SrHierarchy& h, const Stencils& s, int level, const Vec3
   }
 }
 
-// predict_rows over every row of `level`, in parallel unless options.threads is 1.
-template <class Row>
-void predict_level(const SrHierarchy& h, const Stencils& s, int level, const Vec3d* x,
-                   const LiftingOptions& options, Row&& row) {
-  const uint32_t n = s.levels[level - 1].odd_count;
+// Calls block(begin, end) on consecutive ranges of at most kRowBlock of the n rows of a level,
+// in parallel unless options.threads is 1.
+inline constexpr uint32_t kRowBlock = 256;
+template <class Block>
+void for_each_row_block(uint32_t n, const LiftingOptions& options, Block&& block) {
+  auto rows = [&](uint32_t begin, uint32_t end) {
+    for (uint32_t b = begin; b < end; b += kRowBlock) block(b, std::min(end, b + kRowBlock));
+  };
   constexpr uint32_t kGrain = 16384;
   if (options.threads == 1 || n < 2 * kGrain) {
-    predict_rows(h, s, level, x, 0, n, row);
+    rows(0, n);
     return;
   }
   auto run = [&] {
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, n, kGrain),
-                      [&](const tbb::blocked_range<uint32_t>& r) {
-                        predict_rows(h, s, level, x, r.begin(), r.end(), row);
-                      });
+                      [&](const tbb::blocked_range<uint32_t>& r) { rows(r.begin(), r.end()); });
   };
   if (options.threads > 1) {
     tbb::task_arena arena(options.threads);
