@@ -19,20 +19,29 @@ Result<Layout> make_layout(const CoefficientTree& tree) {
   if (tree.size() >= (uint64_t{1} << 31) / 3)
     return make_error(ErrorCode::kLimit, "coefficient tree: too many entries");
   Layout layout;
-  for (uint32_t i = 0; i < tree.size(); ++i) {
-    const uint8_t level = tree.level[i];
-    if (level < 1 || level > kMaxLevels)
+  // Raw pointers and the open run in locals: a decoder calls this once per stream.
+  const uint8_t* const levels = tree.level.data();
+  const uint32_t* const parents = tree.parent.data();
+  const uint32_t n = static_cast<uint32_t>(tree.size());
+  uint32_t run_begin = 0;
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint8_t level = levels[i];
+    if (level < 1 || level > kMaxLevels) [[unlikely]]
       return make_error(ErrorCode::kInvalidArgument,
                         "coefficient tree: level " + std::to_string(level) + " out of range");
-    // The parent must come first so its state in the current pass is known to both sides.
-    if (tree.parent[i] != kNoParent && tree.parent[i] >= i)
+    // The parent must come first so its state in the current pass is known to both sides
+    // (kNoParent + 1 wraps to 0).
+    static_assert(kNoParent + 1 == 0);
+    if (parents[i] + 1 > i) [[unlikely]]
       return make_error(ErrorCode::kInvalidArgument, "coefficient tree: parent of entry " +
                                                          std::to_string(i) + " not before it");
-    if (layout.runs.empty() || layout.runs.back().level != level)
-      layout.runs.push_back({i, i, level});
-    layout.runs.back().end = i + 1;
+    if (i > 0 && level != levels[i - 1]) {
+      layout.runs.push_back({run_begin, i, levels[i - 1]});
+      run_begin = i;
+    }
     layout.max_level = std::max<int>(layout.max_level, level);
   }
+  if (n > 0) layout.runs.push_back({run_begin, n, levels[n - 1]});
   layout.present.assign(layout.max_level + 1, false);
   for (const Run& r : layout.runs) layout.present[r.level] = true;
   return layout;
@@ -218,8 +227,8 @@ void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
   const int32_t* const magnitude = state.magnitude;
   const uint32_t n = static_cast<uint32_t>(state.entries);
   const bool complete = d.status.complete;
-  for (uint32_t i = 0; i < n; ++i) {
-    if (entry_plane[i] == kInsignificant) continue;
+  for (uint32_t i = skip_insignificant(entry_plane, 0, n); i < n;
+       i = skip_insignificant(entry_plane, i + 1, n)) {
     for (int c = 0; c < 3; ++c) {
       const uint32_t idx = 3 * i + c;
       const uint8_t sp = sig[idx];

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <span>
 #include <vector>
@@ -92,6 +94,21 @@ struct PassContext {
 inline int parent_state(uint8_t sp, int plane) {
   if (sp == kInsignificant) return 1;
   return sp <= plane + 1 ? 2 : 3;
+}
+
+// The first entry in [i, end) with something significant (entry_plane not kInsignificant),
+// reading eight entries at a time: most entries have nothing significant in the first planes.
+inline uint32_t skip_insignificant(const uint8_t* entry_plane, uint32_t i, uint32_t end) {
+  static_assert(kInsignificant == 0xFF);
+  if constexpr (std::endian::native == std::endian::little) {
+    for (; i + 8 <= end; i += 8) {
+      uint64_t w;
+      std::memcpy(&w, entry_plane + i, 8);
+      if (w != ~uint64_t{0}) return i + std::countr_one(w) / 8;
+    }
+  }
+  while (i < end && entry_plane[i] == kInsignificant) ++i;
+  return i;
 }
 
 // A pass works on a local copy of the bit source (moved in and back): a local whose address
@@ -198,10 +215,10 @@ template <class Io>
   Contexts& ctx = x.contexts;
   for (const Run& run : x.layout.runs) {
     if (plane + 1 >= x.level_planes[run.level]) continue;  // nothing significant above yet
-    for (uint32_t i = run.begin; i < run.end; ++i) {
-      // kInsignificant (0xFF) is above every plane: skip entries with nothing significant
-      // above this plane by their first component's plane.
-      if (entry_plane[i] == kInsignificant || entry_plane[i] <= plane) continue;
+    for (uint32_t i = skip_insignificant(entry_plane, run.begin, run.end); i < run.end;
+         i = skip_insignificant(entry_plane, i + 1, run.end)) {
+      // Nothing significant above this plane (its first component's plane).
+      if (entry_plane[i] <= plane) continue;
       const uint32_t idx = 3 * i;
       for (int c = 0; c < 3; ++c) {
         const uint8_t sp = sig[idx + c];
