@@ -54,18 +54,18 @@ struct BitModel {
   uint16_t p0 = kHalf;
   uint16_t seen = 0;  // symbols coded, up to kAdaptSaturated
 
-  // Without branches on the bit, and a saturated model (nearly all, after the first symbols)
-  // takes the fixed shift without the table.
+  // Both outcomes computed, then one picked by the bit (no branch on it, and a short chain from
+  // the bit to the next use of the model); a saturated model (nearly all, after the first
+  // symbols) takes the fixed shift without the table.
   void update(bool bit) {
     int shift = kMaxAdaptShift;
     if (seen < kAdaptSaturated) [[unlikely]] {
       shift = kAdaptShift[seen];
       ++seen;
     }
-    // p0 - (p0 >> shift) after a 1, p0 + ((2^16 - p0) >> shift) after a 0.
-    const uint32_t mask = 0u - uint32_t{bit};
-    const uint32_t step = (((kProbabilityOne - p0) & ~mask) | (p0 & mask)) >> shift;
-    p0 = static_cast<uint16_t>(p0 + ((step ^ mask) - mask));
+    const uint32_t after_one = p0 - (p0 >> shift);
+    const uint32_t after_zero = p0 + ((kProbabilityOne - p0) >> shift);
+    p0 = static_cast<uint16_t>(bit ? after_one : after_zero);
   }
 };
 
