@@ -226,7 +226,11 @@ void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
   const uint8_t* const negative = state.negative;
   const int32_t* const magnitude = state.magnitude;
   const uint32_t n = static_cast<uint32_t>(state.entries);
-  const bool complete = d.status.complete;
+  // In locals: the stores may alias anything read through a reference.
+  const bool complete = d.status.complete, in_refinement = d.stop_in_refinement;
+  const int stop_plane = d.stop_plane;
+  const uint32_t stop = d.stop;
+  const double rounding = quantizer.rounding, step = quantizer.step;
   for (uint32_t i = skip_insignificant(entry_plane, 0, n); i < n;
        i = skip_insignificant(entry_plane, i + 1, n)) {
     for (int c = 0; c < 3; ++c) {
@@ -237,10 +241,10 @@ void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
       // already reached, one above for the others.
       int known = 0;
       if (!complete) {
-        const bool reached = sp == d.stop_plane || (d.stop_in_refinement && idx < d.stop);
-        known = reached ? d.stop_plane : d.stop_plane + 1;
+        const bool reached = sp == stop_plane || (in_refinement && idx < stop);
+        known = reached ? stop_plane : stop_plane + 1;
       }
-      const double r = reconstruct(magnitude[idx], known, quantizer.rounding) * quantizer.step;
+      const double r = reconstruct(magnitude[idx], known, rounding) * step;
       store(i, c, negative[idx] ? -r : r);
     }
   }
