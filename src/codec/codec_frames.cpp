@@ -25,9 +25,9 @@ CodecFrames::CodecFrames(const SrHierarchy& h, const PatchTransform& t) : h_(h),
   }
 }
 
-void CodecFrames::sum_normals(int level, std::span<Vec3d> data) const {
+void CodecFrames::sum_normals(int level, std::span<Vec3d> data, bool zeroed) const {
   const uint32_t first = h_.first_odd(level);
-  std::fill(data.begin() + first, data.begin() + h_.vertex_count[level], Vec3d{0, 0, 0});
+  if (!zeroed) std::fill(data.begin() + first, data.begin() + h_.vertex_count[level], Vec3d{});
   // Faces in id order, as local_frames adds them: the same sums to the last bit.
   const uint32_t* edge_vertex = h_.edge_vertex[level - 1].data();
   for_each_face(h_, level - 1, [&](uint32_t f, const Tri& t) {

@@ -77,7 +77,8 @@ class CodecFrames {
   // on its parent edge (from the entries of levels < level); frame(level, v, data) then makes
   // v's frame from it. Call for levels 1..J in order (level c + 1 records the anchors' normals);
   // frame() may run in parallel over the vertices of a level.
-  void sum_normals(int level, std::span<Vec3d> data) const;
+  // `zeroed`: the level's entries are zero already (no pass of zeros first).
+  void sum_normals(int level, std::span<Vec3d> data, bool zeroed = false) const;
   LocalFrame frame(int level, uint32_t v, std::span<const Vec3d> data) {
     const auto& [a, b] = h_.parent(v);
     const Vec3d edge = data[b] - data[a];
@@ -166,11 +167,13 @@ class CodecFrames {
 // the level's odd vertices set to detail(level, v, frame) (a displacement in the global frame)
 // plus their prediction: the level's synthesis in the same pass. Afterwards data holds the
 // positions of every level.
+// `zeroed`: the entries past the base are zero on entry (a fresh array).
 template <class Detail>
 void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFrames& frames,
-                        std::span<Vec3d> data, Detail&& detail, const LiftingOptions& lifting) {
+                        std::span<Vec3d> data, Detail&& detail, const LiftingOptions& lifting,
+                        bool zeroed = false) {
   for (int j = 1; j <= h.levels(); ++j) {
-    frames.sum_normals(j, data);
+    frames.sum_normals(j, data, zeroed);
     const uint32_t first = h.first_odd(j);
     Vec3d* const x = data.data();
     using srwave::detail::kRowBlock;

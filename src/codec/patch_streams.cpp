@@ -134,7 +134,7 @@ std::vector<Vec3d> reconstruct_positions(const SrHierarchy& h, const PatchTransf
       [&](int j, uint32_t v, const LocalFrame& f) {
         return from_local(f, local[v] * inverse[j - 1]);
       },
-      lifting);
+      lifting, /*zeroed=*/true);
   return data;
 }
 
