@@ -13,13 +13,12 @@ CodecFrames::CodecFrames(const SrHierarchy& h, const PatchTransform& t) : h_(h),
   const uint32_t first = h.first_odd(c_ + 2), end = h.total_vertex_count();
   anchor_ = srwave::detail::FreshArray<uint32_t>(end - first);
   for (uint32_t v = first; v < end; ++v) {
-    anchor_[v - first] = UINT32_MAX;
     if (t.vertex_stream[v] != kBorderStream) continue;
     // A border edge is half of a coarser border edge: its finer end is the odd one.
     const auto& [a, b] = h.parent(v);
     const uint32_t odd_end = std::max(a, b);
     if (odd_end < first)
-      anchor_[v - first] = odd_end >= anchor_first_ ? odd_end : UINT32_MAX;
+      anchor_[v - first] = odd_end >= anchor_first_ ? odd_end + 1 : 0;
     else
       anchor_[v - first] = anchor_[odd_end - first];
   }

@@ -84,7 +84,7 @@ class CodecFrames {
     const Vec3d edge = data[b] - data[a];
     if (level >= c_ + 2 && anchor_.size()) {
       const uint32_t anchor = anchor_[v - h_.first_odd(c_ + 2)];
-      if (anchor != UINT32_MAX) return frame_from(anchor_normal_[anchor - anchor_first_], edge);
+      if (anchor) return frame_from(anchor_normal_[anchor - 1 - anchor_first_], edge);
     }
     const Vec3d n = normalized(data[v]);
     if (level == c_ + 1) anchor_normal_[v - anchor_first_] = n;
@@ -98,8 +98,7 @@ class CodecFrames {
 #if defined(__SSE2__)
     if (level != c_ + 1 &&
         (level < c_ + 2 || !anchor_.size() ||
-         (anchor_[v - h_.first_odd(c_ + 2)] == UINT32_MAX &&
-          anchor_[v + 1 - h_.first_odd(c_ + 2)] == UINT32_MAX)) &&
+         (!anchor_[v - h_.first_odd(c_ + 2)] && !anchor_[v + 1 - h_.first_odd(c_ + 2)])) &&
         frame_pair_sse2(v, data, f))
       return;
 #endif
@@ -157,9 +156,9 @@ class CodecFrames {
   const SrHierarchy& h_;
   int c_;
   uint32_t anchor_first_ = 0;  // first_odd(c + 1)
-  // Fresh memory: a decoder builds these once per file.
-  srwave::detail::FreshArray<uint32_t> anchor_;  // per odd vertex id - first_odd(c + 2): anchor,
-                                                 // or UINT32_MAX
+  // Fresh memory, built once per file. Per odd vertex id - first_odd(c + 2): its anchor + 1,
+  // or 0 (the fresh memory's zeros, written for border vertices only).
+  srwave::detail::FreshArray<uint32_t> anchor_;
   srwave::detail::FreshArray<Vec3d> anchor_normal_;  // per odd vertex of level c + 1
 };
 
