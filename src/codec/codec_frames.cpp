@@ -3,6 +3,8 @@
 
 #include <algorithm>
 
+#include "hierarchy/fresh_array.h"
+
 namespace srwave::codec {
 
 CodecFrames::CodecFrames(const SrHierarchy& h, const PatchTransform& t) : h_(h), c_(t.level) {

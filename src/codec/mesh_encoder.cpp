@@ -40,6 +40,7 @@ struct CodedStream {
   const StreamLayout* layout = nullptr;
   EncodedCoefficients encoded;
   RdCurve curve;
+  bool all_planes = false;  // coded to its last plane (not stopped early for a budget)
 };
 
 // Estimated distortion of a stream cut after `bytes`: linear between the curve's points (a cut
@@ -97,7 +98,7 @@ class Encoder {
   void write_fixed_chunks();
   Status encode_coefficient_streams(int bits, uint64_t max_bytes);
   uint64_t fixed_bytes() const;
-  int choose_base_bits(uint64_t budget) const;
+  int choose_base_bits(uint64_t budget);
   Result<uint64_t> psnr_budget(EncodedMesh* out);
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out);
   std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
@@ -107,6 +108,7 @@ class Encoder {
   const EncodeOptions& o_;
 
   EncodedBase base_;
+  std::vector<uint8_t> chosen_base_bytes_;  // Draco's coding at the chosen bits, if made there
   Segmentation segmentation_;
   PatchTransform transform_;
   std::vector<Vec3d> target_;  // SR input in decoder order (exact base)
@@ -116,7 +118,9 @@ class Encoder {
   std::vector<Vec3d> local_;
   std::vector<uint32_t> slot_;
   std::vector<size_t> stream_offset_;
-  std::vector<Vec3d> positions_;  // scratch: the closed loop's and a cut's reconstruction
+  std::vector<uint32_t> magnitudes_;    // the stream encoders' quantised magnitudes, same order
+  std::vector<Vec3d> positions_;        // scratch: the closed loop's and a cut's reconstruction
+  bool closed_loop_positions_ = false;  // positions_ holds the closed loop's reconstruction
   std::vector<double> weights_;
   double step_ = 0, diagonal_ = 0;
   std::vector<StreamLayout> layouts_;
@@ -129,11 +133,11 @@ class Encoder {
 // and everything built on it (only the coefficients depend on the quantised positions).
 Status Encoder::prepare_base(int bits) {
   auto t = Clock::now();
-  auto base = encode_base_mesh(input_h_, input_positions_, bits);
+  auto base = encode_base_mesh(input_h_, input_positions_, bits, target_.empty() ? nullptr : &base_,
+                               std::move(chosen_base_bytes_));
+  chosen_base_bytes_.clear();
   if (!base) return base.error();
-  const bool same_order = !target_.empty() &&
-                          base->hierarchy.base_triangles == base_.hierarchy.base_triangles &&
-                          base->source_vertex == base_.source_vertex;
+  const bool same_order = base->kept_previous;
   base_ = std::move(base.value());
   if (!same_order) {
     const SrHierarchy& h = base_.hierarchy;
@@ -224,9 +228,11 @@ void Encoder::closed_loop() {
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), positions_.begin());
   CodecFrames frames(h, transform_);
   const double q = step_;
+  std::vector<double> inverse_weights;  // once per level, not per vertex
+  for (double w : weights_) inverse_weights.push_back(1.0 / w);
   reconstruct_levels(h, transform_.stencils, frames, positions_,
                      [&](int j, uint32_t v, const LocalFrame& f) {
-                       const double w = weights_[j - 1], inverse = 1.0 / w;
+                       const double w = weights_[j - 1], inverse = inverse_weights[j - 1];
                        const Vec3d l = to_local(f, detail_[v]) * w;
                        local_[slot_[v - first]] = l;
                        Vec3d deq;
@@ -240,6 +246,7 @@ void Encoder::closed_loop() {
                        return from_local(f, deq * inverse);
                      },
                      {.threads = o_.threads});
+  closed_loop_positions_ = true;
 }
 
 // The RD curve of a stream coded so far (truncation point bytes are bounds until it is
@@ -268,10 +275,15 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
   const size_t n = layouts_.size();
   std::vector<StreamEncoder> coders(n);
   std::vector<std::optional<Error>> errors(n);
+  // The streams' quantised magnitudes in one array: one set of (huge) page faults.
+  srwave::detail::renew_fresh(magnitudes_, 3 * local_.size());
+  magnitudes_.resize(3 * local_.size());
   tbb::parallel_for(size_t{0}, n, [&](size_t s) {
-    const std::span<const Vec3d> coefficients(local_.data() + stream_offset_[s],
-                                              layouts_[s].vertices.size());
-    const Status started = coders[s].start(layouts_[s].tree, coefficients, {step_, 0.0});
+    const size_t entries = layouts_[s].vertices.size();
+    const std::span<const Vec3d> coefficients(local_.data() + stream_offset_[s], entries);
+    const std::span<uint32_t> magnitudes(magnitudes_.data() + 3 * stream_offset_[s], 3 * entries);
+    const Status started =
+        coders[s].start(layouts_[s].tree, coefficients, {step_, 0.0}, magnitudes);
     if (!started) errors[s] = started.error();
   });
   for (auto& e : errors)
@@ -323,6 +335,7 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
   streams_.assign(n, {});
   tbb::parallel_for(size_t{0}, n, [&](size_t s) {
     streams_[s].layout = &layouts_[s];
+    streams_[s].all_planes = coders[s].next_plane() < 0;
     streams_[s].encoded = coders[s].finish();
     streams_[s].curve = curve_of_points(streams_[s].encoded, streams_[s].encoded.bytes.size());
   });
@@ -331,6 +344,15 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
 }
 
 std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
+  // Every stream whole: the decoder's reconstruction is the closed loop's (same coefficients,
+  // frames and synthesis), still in positions_ unless an earlier cut took it.
+  bool whole = closed_loop_positions_;
+  for (size_t s = 0; s < streams_.size(); ++s)
+    whole = whole && streams_[s].all_planes && keep[s] == streams_[s].encoded.bytes.size();
+  if (whole) {
+    closed_loop_positions_ = false;
+    return std::move(positions_);
+  }
   std::vector<std::span<const uint8_t>> bytes(streams_.size());
   for (size_t s = 0; s < streams_.size(); ++s)
     bytes[s] = std::span<const uint8_t>(streams_[s].encoded.bytes).first(keep[s]);
@@ -339,8 +361,11 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
   local.assign(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
   // Streams written by this encoder always decode.
   (void)decode_streams(layouts_, bytes, {step_, 0.0}, local);
+  // The closed loop's scratch is not needed any more: its memory holds the reconstruction.
+  closed_loop_positions_ = false;
   return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
-                               base_.base_positions, local, weights_, {.threads = o_.threads});
+                               base_.base_positions, local, weights_, {.threads = o_.threads},
+                               std::move(positions_));
 }
 
 // Cuts the streams for `budget` bytes of file (UINT64_MAX: all), lays them out in layers and
@@ -441,14 +466,14 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
   }
 }
 
-int Encoder::choose_base_bits(uint64_t budget) const {
+int Encoder::choose_base_bits(uint64_t budget) {
   std::vector<RdCurve> curves;
   for (const CodedStream& s : streams_) curves.push_back(s.curve);
   const uint64_t fixed = fixed_bytes() + streams_.size() * (kChunkIndex + 2);
   const uint64_t coefficients =
       budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
   return choose_base_position_bits(input_h_, input_positions_, curves,
-                                   allocate(curves, coefficients), base_.position_bits);
+                                   allocate(curves, coefficients), base_, &chosen_base_bytes_);
 }
 
 void Encoder::write_fixed_chunks() {

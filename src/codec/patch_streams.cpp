@@ -115,15 +115,18 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
   return out;
 }
 
-std::vector<Vec3d> reconstruct_positions(const SrHierarchy& h, const PatchTransform& transform,
-                                         const Stencils& stencils,
-                                         std::span<const Vec3d> base_positions,
-                                         std::span<const Vec3d> local,
-                                         std::span<const double> weights,
-                                         const LiftingOptions& lifting) {
-  // The largest fresh allocation of a decode (24 bytes per SR vertex).
-  std::vector<Vec3d> data;
-  srwave::detail::reserve_fresh(data, h.total_vertex_count());
+std::vector<Vec3d> reconstruct_positions(
+    const SrHierarchy& h, const PatchTransform& transform, const Stencils& stencils,
+    std::span<const Vec3d> base_positions, std::span<const Vec3d> local,
+    std::span<const double> weights, const LiftingOptions& lifting, std::vector<Vec3d> scratch) {
+  // The largest fresh allocation of a decode (24 bytes per SR vertex), unless the caller's
+  // scratch has the room. Zero past the base either way (the normal sums rely on it).
+  std::vector<Vec3d> data = std::move(scratch);
+  data.clear();
+  if (data.capacity() < h.total_vertex_count()) {
+    data = {};
+    srwave::detail::reserve_fresh(data, h.total_vertex_count());
+  }
   data.resize(h.total_vertex_count());
   std::copy(base_positions.begin(), base_positions.end(), data.begin());
   CodecFrames frames(h, transform);
