@@ -19,20 +19,29 @@ Result<Layout> make_layout(const CoefficientTree& tree) {
   if (tree.size() >= (uint64_t{1} << 31) / 3)
     return make_error(ErrorCode::kLimit, "coefficient tree: too many entries");
   Layout layout;
-  for (uint32_t i = 0; i < tree.size(); ++i) {
-    const uint8_t level = tree.level[i];
-    if (level < 1 || level > kMaxLevels)
+  // Raw pointers and the open run in locals: a decoder calls this once per stream.
+  const uint8_t* const levels = tree.level.data();
+  const uint32_t* const parents = tree.parent.data();
+  const uint32_t n = static_cast<uint32_t>(tree.size());
+  uint32_t run_begin = 0;
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint8_t level = levels[i];
+    if (level < 1 || level > kMaxLevels) [[unlikely]]
       return make_error(ErrorCode::kInvalidArgument,
                         "coefficient tree: level " + std::to_string(level) + " out of range");
-    // The parent must come first so its state in the current pass is known to both sides.
-    if (tree.parent[i] != kNoParent && tree.parent[i] >= i)
+    // The parent must come first so its state in the current pass is known to both sides
+    // (kNoParent + 1 wraps to 0).
+    static_assert(kNoParent + 1 == 0);
+    if (parents[i] + 1 > i) [[unlikely]]
       return make_error(ErrorCode::kInvalidArgument, "coefficient tree: parent of entry " +
                                                          std::to_string(i) + " not before it");
-    if (layout.runs.empty() || layout.runs.back().level != level)
-      layout.runs.push_back({i, i, level});
-    layout.runs.back().end = i + 1;
+    if (i > 0 && level != levels[i - 1]) {
+      layout.runs.push_back({run_begin, i, levels[i - 1]});
+      run_begin = i;
+    }
     layout.max_level = std::max<int>(layout.max_level, level);
   }
+  if (n > 0) layout.runs.push_back({run_begin, n, levels[n - 1]});
   layout.present.assign(layout.max_level + 1, false);
   for (const Run& r : layout.runs) layout.present[r.level] = true;
   return layout;
@@ -93,15 +102,57 @@ struct EncoderIo {
   }
 };
 
-// The passes return at the first stopped(), so the decoder is always running when called.
+// The passes return at the first stopped(), so the decoder is always running when called. The
+// range decoder's state is kept here as scalars, which a pass's local copy holds in registers;
+// the decoder object gets it only for the general path near the end of the data (by value: the
+// copy never escapes) and when the passes are done (sync).
 struct DecoderIo {
-  ArithmeticDecoder coder;
-  bool code(BitModel& m, uint32_t, int) { return coder.decode_running(m); }
-  bool code_any(BitModel& m, uint32_t, int) { return coder.decode_running(m); }
-  bool code_sign(BitModel& m, uint32_t) { return coder.decode_running(m); }
-  bool stopped() const { return coder.stopped(); }
+  ArithmeticDecoder* coder;
+  const uint8_t* data;
+  uint64_t size;
+  uint32_t range, value;  // the decoder's range and code
+  uint64_t pos;
+  bool stop = false;
+
+  explicit DecoderIo(ArithmeticDecoder& c)
+      : coder(&c),
+        data(c.data().data()),
+        size(c.data().size()),
+        range(c.range()),
+        value(c.code()),
+        pos(c.bytes_read()),
+        stop(c.stopped()) {}
+  void sync() const { coder->set_state(range, value, pos); }
+
+  bool bit(BitModel& m) {
+    if (pos + 2 <= size) [[likely]]
+      return ArithmeticDecoder::decode_fast(range, value, pos, data, m);
+    const NearEnd r = near_end(*coder, range, value, pos, m);
+    range = r.range;
+    value = r.code;
+    pos = r.pos;
+    stop = r.stopped;
+    return r.bit;
+  }
+  bool code(BitModel& m, uint32_t, int) { return bit(m); }
+  bool code_any(BitModel& m, uint32_t, int) { return bit(m); }
+  bool code_sign(BitModel& m, uint32_t) { return bit(m); }
+  bool stopped() const { return stop; }
   void significant(uint32_t, int) {}
   void refined(uint32_t, int, int32_t) {}
+
+ private:
+  struct NearEnd {
+    uint32_t range, code;
+    uint64_t pos;
+    bool bit, stopped;
+  };
+  [[gnu::noinline]] static NearEnd near_end(ArithmeticDecoder& coder, uint32_t range, uint32_t code,
+                                            uint64_t pos, BitModel& m) {
+    coder.set_state(range, code, pos);
+    const bool bit = coder.decode_running(m);
+    return {coder.range(), coder.code(), coder.bytes_read(), bit, coder.stopped()};
+  }
 };
 
 // The header and the passes of a decoder; `state` is left as the passes leave it (untouched
@@ -122,28 +173,29 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
 
   PassesDecoded out;
   StreamStatus& st = out.status;
-  DecoderIo io{ArithmeticDecoder(bytes)};
+  ArithmeticDecoder coder(bytes);
   std::vector<uint8_t> level_planes(layout->max_level + 1, 0);
   int planes = 0;
-  for (int j = 1; j <= layout->max_level && !io.stopped(); ++j) {
+  for (int j = 1; j <= layout->max_level && !coder.stopped(); ++j) {
     if (!layout->present[j]) continue;
-    const uint32_t v = io.coder.decode_raw_bits(format::kBitplaneHeaderBits);
-    if (io.stopped()) break;
+    const uint32_t v = coder.decode_raw_bits(format::kBitplaneHeaderBits);
+    if (coder.stopped()) break;
     if (v > format::kBitplaneMaxPlanes)
       return make_error(ErrorCode::kCorrupt, "coefficient stream: level " + std::to_string(j) +
                                                  " declares " + std::to_string(v) + " bit planes");
     level_planes[j] = static_cast<uint8_t>(v);
     planes = std::max<int>(planes, v);
   }
-  st.bytes_read = std::min<uint64_t>(io.coder.bytes_read(), bytes.size());
-  st.corrupt = io.coder.corrupt();
-  if (io.stopped()) return out;  // header cut: nothing known, all zero
+  st.bytes_read = std::min<uint64_t>(coder.bytes_read(), bytes.size());
+  st.corrupt = coder.corrupt();
+  if (coder.stopped()) return out;  // header cut: nothing known, all zero
   st.planes = planes;
   out.planes_decoded = true;
 
   state.reset(tree.size());
   auto contexts = std::make_unique<Contexts>();
   const PassContext x{tree, *layout, level_planes, state, *contexts};
+  DecoderIo io(coder);
   for (int p = planes - 1; p >= 0; --p) {
     if (!significance_pass(io, x, p, out.stop)) {
       out.stop_plane = p;
@@ -157,8 +209,9 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
   }
   st.complete = out.stop_plane < 0;
   st.complete_planes = st.complete ? planes : planes - 1 - out.stop_plane;
-  st.corrupt = io.coder.corrupt();
-  st.bytes_read = std::min<uint64_t>(io.coder.bytes_read(), bytes.size());
+  io.sync();
+  st.corrupt = coder.corrupt();
+  st.bytes_read = std::min<uint64_t>(coder.bytes_read(), bytes.size());
   return out;
 }
 
@@ -168,14 +221,18 @@ template <class Store>
 void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
                              const QuantizerOptions& quantizer, Store&& store) {
   if (!d.planes_decoded) return;
-  const uint8_t* const entry_plane = state.entry_plane.data();
-  const uint8_t* const sig = state.significant_plane.data();
-  const uint8_t* const negative = state.negative.data();
-  const int32_t* const magnitude = state.magnitude.data();
-  const uint32_t n = static_cast<uint32_t>(state.entry_plane.size());
-  const bool complete = d.status.complete;
-  for (uint32_t i = 0; i < n; ++i) {
-    if (entry_plane[i] == kInsignificant) continue;
+  const uint8_t* const entry_plane = state.entry_plane;
+  const uint8_t* const sig = state.significant_plane;
+  const uint8_t* const negative = state.negative;
+  const int32_t* const magnitude = state.magnitude;
+  const uint32_t n = static_cast<uint32_t>(state.entries);
+  // In locals: the stores may alias anything read through a reference.
+  const bool complete = d.status.complete, in_refinement = d.stop_in_refinement;
+  const int stop_plane = d.stop_plane;
+  const uint32_t stop = d.stop;
+  const double rounding = quantizer.rounding, step = quantizer.step;
+  for (uint32_t i = skip_insignificant(entry_plane, 0, n); i < n;
+       i = skip_insignificant(entry_plane, i + 1, n)) {
     for (int c = 0; c < 3; ++c) {
       const uint32_t idx = 3 * i + c;
       const uint8_t sp = sig[idx];
@@ -184,10 +241,10 @@ void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
       // already reached, one above for the others.
       int known = 0;
       if (!complete) {
-        const bool reached = sp == d.stop_plane || (d.stop_in_refinement && idx < d.stop);
-        known = reached ? d.stop_plane : d.stop_plane + 1;
+        const bool reached = sp == stop_plane || (in_refinement && idx < stop);
+        known = reached ? stop_plane : stop_plane + 1;
       }
-      const double r = reconstruct(magnitude[idx], known, quantizer.rounding) * quantizer.step;
+      const double r = reconstruct(magnitude[idx], known, rounding) * step;
       store(i, c, negative[idx] ? -r : r);
     }
   }
@@ -251,10 +308,6 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
 
   const size_t n = 3 * tree.size();
   PlaneState& state = st.plane_state;
-  srwave::detail::renew_fresh(state.magnitude, n);
-  srwave::detail::renew_fresh(state.significant_plane, n);
-  srwave::detail::renew_fresh(state.negative, n);
-  srwave::detail::renew_fresh(state.entry_plane, tree.size());
   state.reset(tree.size());
   EncoderIo& io = st.io;
   if (magnitudes.size() >= n) {
@@ -352,12 +405,12 @@ Result<DecodedCoefficients> decode_coefficients(const CoefficientTree& tree,
   if (!d) return d.error();
   DecodedCoefficients out;
   out.coefficients.assign(tree.size(), Vec3d{});
+  out.quantized.assign(3 * tree.size(), 0);  // zero where nothing is significant
   reconstruct_significant(*d, state, quantizer, [&](uint32_t i, int c, double value) {
     out.coefficients[i][c] = value;
-    if (value < 0) state.magnitude[3 * i + c] = -state.magnitude[3 * i + c];
+    const int32_t m = state.magnitude[3 * i + c];
+    out.quantized[3 * i + c] = value < 0 ? -m : m;
   });
-  out.quantized = std::move(state.magnitude);
-  out.quantized.resize(3 * tree.size());  // the header was cut: nothing known, all zero
   out.planes = d->status.planes;
   out.complete_planes = d->status.complete_planes;
   out.complete = d->status.complete;

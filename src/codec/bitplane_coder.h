@@ -4,12 +4,15 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <span>
 #include <vector>
 
 #include "codec/arithmetic_coder.h"
+#include "hierarchy/fresh_array.h"
 #include "srwave/codec.h"
 
 namespace srwave::codec {
@@ -40,23 +43,42 @@ struct Layout {
 };
 Result<Layout> make_layout(const CoefficientTree& tree);
 
-// What both sides know of every component (3 per entry).
+// What both sides know of every component (3 per entry), in one block of fresh memory.
+// Magnitudes and signs are read only where a component is significant, which writes them
+// first: reset() leaves them as they are.
 struct PlaneState {
-  std::vector<int32_t> magnitude;  // bits known so far (< 2^30; the decoder's output in place)
-  std::vector<uint8_t> significant_plane;
-  std::vector<uint8_t> negative;
+  int32_t* magnitude = nullptr;  // bits known so far (< 2^30; the decoder's output in place)
+  uint8_t* significant_plane = nullptr;
+  uint8_t* negative = nullptr;
   // Per entry: the plane at which its first component became significant (the highest of its
   // components' planes), kInsignificant before. One byte tells a pass what it needs of an
   // entry that has nothing significant, and of the parent's state for the entry decision.
-  std::vector<uint8_t> entry_plane;
-  explicit PlaneState(size_t entries = 0) { reset(entries); }
-  // The state before any pass, keeping the arrays' memory (a decoder of many streams reuses it).
-  void reset(size_t entries) {
-    magnitude.assign(3 * entries, 0);
-    significant_plane.assign(3 * entries, kInsignificant);
-    negative.assign(3 * entries, 0);
-    entry_plane.assign(entries, kInsignificant);
+  uint8_t* entry_plane = nullptr;
+  size_t entries = 0;
+
+  explicit PlaneState(size_t n = 0) { reset(n); }
+  // Room for n entries without a new block (a decoder of many streams sizes it once).
+  void reserve(size_t n) {
+    if (n <= capacity_) return;
+    block_ = srwave::detail::FreshArray<int32_t>((kEntryBytes * n + 3) / 4);
+    capacity_ = n;
   }
+  // The state before any pass.
+  void reset(size_t n) {
+    reserve(n);
+    entries = n;
+    magnitude = block_.data();
+    significant_plane = reinterpret_cast<uint8_t*>(magnitude + 3 * capacity_);
+    negative = significant_plane + 3 * capacity_;
+    entry_plane = negative + 3 * capacity_;
+    std::fill_n(significant_plane, 3 * n, kInsignificant);
+    std::fill_n(entry_plane, n, kInsignificant);
+  }
+
+ private:
+  static constexpr size_t kEntryBytes = 3 * sizeof(int32_t) + 3 + 3 + 1;
+  srwave::detail::FreshArray<int32_t> block_;
+  size_t capacity_ = 0;
 };
 
 struct PassContext {
@@ -72,6 +94,21 @@ struct PassContext {
 inline int parent_state(uint8_t sp, int plane) {
   if (sp == kInsignificant) return 1;
   return sp <= plane + 1 ? 2 : 3;
+}
+
+// The first entry in [i, end) with something significant (entry_plane not kInsignificant),
+// reading eight entries at a time: most entries have nothing significant in the first planes.
+inline uint32_t skip_insignificant(const uint8_t* entry_plane, uint32_t i, uint32_t end) {
+  static_assert(kInsignificant == 0xFF);
+  if constexpr (std::endian::native == std::endian::little) {
+    for (; i + 8 <= end; i += 8) {
+      uint64_t w;
+      std::memcpy(&w, entry_plane + i, 8);
+      if (w != ~uint64_t{0}) return i + std::countr_one(w) / 8;
+    }
+  }
+  while (i < end && entry_plane[i] == kInsignificant) ++i;
+  return i;
 }
 
 // A pass works on a local copy of the bit source (moved in and back): a local whose address
@@ -97,13 +134,17 @@ template <class Io>
   Io& io = local.io;
   // Raw pointers in locals: the uint8_t stores below may alias anything, vectors' internals
   // included, so reading through the vectors would reload them after every store.
-  uint8_t* const sig = x.state.significant_plane.data();
-  uint8_t* const neg = x.state.negative.data();
-  uint8_t* const entry_plane = x.state.entry_plane.data();
-  int32_t* const magnitude = x.state.magnitude.data();
+  uint8_t* const sig = x.state.significant_plane;
+  uint8_t* const neg = x.state.negative;
+  uint8_t* const entry_plane = x.state.entry_plane;
+  int32_t* const magnitude = x.state.magnitude;
   const uint32_t* const parents = x.tree.parent.data();
   Contexts& ctx = x.contexts;
   const int max_level = x.layout.max_level;
+  // parent_state() of every significance plane for this plane: a load instead of two compares.
+  uint8_t parent_state_of[256];
+  for (int sp = 0; sp < 256; ++sp)
+    parent_state_of[sp] = static_cast<uint8_t>(parent_state(static_cast<uint8_t>(sp), plane));
   for (const Run& run : x.layout.runs) {
     const int top = x.level_planes[run.level];
     if (plane >= top) continue;
@@ -119,7 +160,7 @@ template <class Io>
       if (entry_plane[i] == kInsignificant) {
         // One decision for the usual case: the whole entry stays insignificant. Context: the
         // parent's state, the maximum over its components.
-        const int ps = parent == kNoParent ? 0 : parent_state(entry_plane[parent], plane);
+        const int ps = parent == kNoParent ? 0 : parent_state_of[entry_plane[parent]];
         BitModel& m = vertex_models[ps * kLevelBuckets * kPlaneBuckets];
         const bool any = io.code_any(m, i, plane);
         if (io.stopped()) return stop = base, false;
@@ -134,7 +175,7 @@ template <class Io>
         const uint8_t parent_sp = parent == kNoParent ? kInsignificant : sig[3 * parent + c];
         bool bit = true;
         if (!(implied && c == 2 && count == 0)) {
-          const int ps = parent == kNoParent ? 0 : parent_state(parent_sp, plane);
+          const int ps = parent == kNoParent ? 0 : parent_state_of[parent_sp];
           const int others = std::min(count, kOtherStates - 1);
           BitModel& m =
               ctx.significance[(((c * kParentStates + ps) * kOtherStates + others) * kLevelBuckets +
@@ -168,16 +209,16 @@ template <class Io>
                                                    uint32_t& stop) {
   LocalIo<Io> local(source);
   Io& io = local.io;
-  const uint8_t* const sig = x.state.significant_plane.data();
-  const uint8_t* const entry_plane = x.state.entry_plane.data();
-  int32_t* const magnitude = x.state.magnitude.data();
+  const uint8_t* const sig = x.state.significant_plane;
+  const uint8_t* const entry_plane = x.state.entry_plane;
+  int32_t* const magnitude = x.state.magnitude;
   Contexts& ctx = x.contexts;
   for (const Run& run : x.layout.runs) {
     if (plane + 1 >= x.level_planes[run.level]) continue;  // nothing significant above yet
-    for (uint32_t i = run.begin; i < run.end; ++i) {
-      // kInsignificant (0xFF) is above every plane: skip entries with nothing significant
-      // above this plane by their first component's plane.
-      if (entry_plane[i] == kInsignificant || entry_plane[i] <= plane) continue;
+    for (uint32_t i = skip_insignificant(entry_plane, run.begin, run.end); i < run.end;
+         i = skip_insignificant(entry_plane, i + 1, run.end)) {
+      // Nothing significant above this plane (its first component's plane).
+      if (entry_plane[i] <= plane) continue;
       const uint32_t idx = 3 * i;
       for (int c = 0; c < 3; ++c) {
         const uint8_t sp = sig[idx + c];
