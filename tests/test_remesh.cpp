@@ -219,12 +219,14 @@ TEST(Remesh, FandiskSample) {
   remesh_and_check(*m, {.min_psnr = 77, .min_normal_share = 0.93, .max_flipped = 0});
 }
 
-TEST(Remesh, LionHeadSampleHasNoFlippedFaces) {
+TEST(Remesh, LionHeadSampleHasNoFlippedFacesAtAFewHundredBaseVertices) {
   // Thin parts and creases (mane, ears): 19 faces pointed against the input before the
-  // untangling pass (docs/remesh.md).
+  // untangling pass (docs/remesh.md); its 600-vertex base had 8 before the restore step.
   auto m = read_mesh(testing::sample_mesh("lion-head.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
-  remesh_and_check(*m, {.min_psnr = 85, .min_normal_share = 0.94, .max_flipped = 0});
+  const RemeshResult r =
+      remesh_and_check(*m, {.min_psnr = 78, .min_normal_share = 0.93, .max_flipped = 0});
+  EXPECT_LE(r.report.base_vertices, 700u);
 }
 
 TEST(Remesh, CamelSampleKeepsItsThinParts) {

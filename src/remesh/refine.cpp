@@ -169,6 +169,7 @@ Refined refine(const RefineInput& in) {
     std::vector<uint8_t> flip, stale;  // per face of this level: flipped; moved since checked
     s.first = h.first_odd(j);
     s.count = h.odd_count(j);
+    const std::vector<Vec3d> start(x.begin(), x.begin() + h.first_odd(j));  // older vertices
     synthesize_level(h, stencils, j, x);  // odd entries are zero: pure prediction
     s.predicted.assign(x.begin() + s.first, x.begin() + s.first + s.count);
     s.closest.resize(s.count);
@@ -444,25 +445,7 @@ Refined refine(const RefineInput& in) {
       // kMapLevels had no midpoint step (armadillo --levels 5 kept 9 flipped faces, children of
       // parents tangled by this level's moves of their vertices); there, a second pass follows
       // when faces are left, its first untangling round with every vertex movable.
-      for (int pass = 0; pass < (level_mapped ? 1 : 2); ++pass) {
-        if (pass && std::find(flip.begin(), flip.end(), 1) == flip.end()) break;
-        std::vector<uint32_t> untangled = untangler->run(faces, around, x, flip, pass ? 0 : s.first,
-                                                         kUntangleRounds, min_angle_rad);
-        for (int attempt = 0; attempt < 6; ++attempt) {
-          if (std::find(flip.begin(), flip.end(), 1) == flip.end()) break;
-          const std::vector<uint32_t> relaxed = untangler->relax_clusters(
-              faces, around, x, flip, 1 + attempt % 3, 30, min_angle_rad, attempt >= 3);
-          const std::vector<uint32_t> more = untangler->run(
-              faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad, attempt >= 3);
-          untangled.insert(untangled.end(), relaxed.begin(), relaxed.end());
-          untangled.insert(untangled.end(), more.begin(), more.end());
-        }
-        for (uint32_t v : untangled)
-          if (v >= s.first) s.placement[v - s.first] = kRelaxed;
-        // What the untangling left: the new vertices of faces still pointing against the input
-        // (or slivers) go to their parent edges' midpoints, where a child of a face that agrees
-        // with the input agrees too (the repair above uses parameter points only, which keeps
-        // features; this last step touches a handful of vertices).
+      auto to_midpoints = [&] {
         for (int round = 0; round < 8; ++round) {
           std::vector<uint32_t> to_mid;
           for (uint32_t f = 0; f < faces.size(); ++f) {
@@ -488,6 +471,78 @@ Refined refine(const RefineInput& in) {
               flip[around.face[o]] =
                   flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
             }
+        }
+      };
+      for (int pass = 0; pass < (level_mapped ? 1 : 2); ++pass) {
+        if (pass && std::find(flip.begin(), flip.end(), 1) == flip.end()) break;
+        std::vector<uint32_t> untangled = untangler->run(faces, around, x, flip, pass ? 0 : s.first,
+                                                         kUntangleRounds, min_angle_rad);
+        for (int attempt = 0; attempt < 6; ++attempt) {
+          if (std::find(flip.begin(), flip.end(), 1) == flip.end()) break;
+          const std::vector<uint32_t> relaxed = untangler->relax_clusters(
+              faces, around, x, flip, 1 + attempt % 3, 30, min_angle_rad, attempt >= 3);
+          const std::vector<uint32_t> more = untangler->run(
+              faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad, attempt >= 3);
+          untangled.insert(untangled.end(), relaxed.begin(), relaxed.end());
+          untangled.insert(untangled.end(), more.begin(), more.end());
+        }
+        for (uint32_t v : untangled)
+          if (v >= s.first) s.placement[v - s.first] = kRelaxed;
+        // What the untangling left: the new vertices of faces still pointing against the input
+        // (or slivers) go to their parent edges' midpoints, where a child of a face that agrees
+        // with the input agrees too (the repair above uses parameter points only, which keeps
+        // features; this last step touches a handful of vertices).
+        to_midpoints();
+      }
+      // Last resort: a face still flipped with every new vertex at its midpoint, under a flipped
+      // parent, has older vertices that this level's untangling moved. They go back to where the
+      // previous level left them, midpoints on their edges follow, and the flipped faces around
+      // them go through the midpoint step again (lion-head at a 600-vertex base: 8 -> 0).
+      for (int round = 0; round < 16; ++round) {
+        std::vector<uint32_t> restore;
+        for (uint32_t f = 0; f < faces.size(); ++f) {
+          if (!flip[f]) continue;
+          bool all_mid = true;
+          for (uint32_t v : faces[f])
+            all_mid = all_mid && (v < s.first || s.placement[v - s.first] == kMidpoint);
+          const Tri& pt = parents[f / 4];
+          if (!all_mid ||
+              !flipped_against_input(x[pt[0]], x[pt[1]], x[pt[2]], *in.input, *in.input_index))
+            continue;
+          for (uint32_t v : pt)
+            if (!(x[v] == start[v])) restore.push_back(v);
+        }
+        if (restore.empty()) break;
+        // Kept only if it leaves fewer flipped faces (it can tangle faces around the restored
+        // vertices that this level had settled).
+        const std::vector<Vec3d> x_before = x;
+        const std::vector<uint8_t> flip_before = flip, placement_before = s.placement;
+        const auto flipped_before = std::count(flip.begin(), flip.end(), 1);
+        std::sort(restore.begin(), restore.end());
+        restore.erase(std::unique(restore.begin(), restore.end()), restore.end());
+        for (uint32_t v : restore) x[v] = start[v];
+        // Midpoints on the restored vertices' edges follow them.
+        std::vector<uint32_t> changed = restore;
+        for (uint32_t v : restore)
+          for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o)
+            for (uint32_t u : faces[around.face[o]])
+              if (u >= s.first && s.placement[u - s.first] == kMidpoint) {
+                const auto& [a, b] = h.parent(u);
+                x[u] = 0.5 * (x[a] + x[b]);
+                changed.push_back(u);
+              }
+        for (uint32_t v : changed)
+          for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o) {
+            const Tri& t = faces[around.face[o]];
+            flip[around.face[o]] =
+                flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
+          }
+        to_midpoints();
+        if (std::count(flip.begin(), flip.end(), 1) >= flipped_before) {
+          x = x_before;
+          flip = flip_before;
+          s.placement = placement_before;
+          break;
         }
       }
       if (j == h.levels())
