@@ -6,7 +6,8 @@
 // (1e-3 of the diagonal), so no coefficient is zero. Coefficient benchmarks: Butterfly analysis,
 // local frames, the step q searched so that the full stream is about 4 bits per SR vertex. Mesh
 // benchmarks: encode_mesh with max_bytes = 4 V / 8 (V SR vertices; default options, and with the
-// base mesh's quantisation fixed to 12 bits, a single encoding), then decode_mesh of that file
+// base mesh's quantisation fixed to 12 bits, a single encoding; each with the reconstruction, as
+// by default, and without it: EncodeOptions::reconstruct = false), then decode_mesh of that file
 // (entropy decoding, synthesis and the parsing before them: Draco base, hierarchy, segmentation,
 // patch stencils). Draco: draco_encode of the finest SR mesh as a TriMesh (Edgebreaker, speed 0)
 // at 14 and 11 position bits; only draco_decode is timed.
@@ -180,12 +181,14 @@ void set_mesh_counters(benchmark::State& state, const MeshFixture& f) {
 
 // Arg: base_position_bits. 0, the default: the encoder picks the base mesh's bits itself (one
 // encoding when its first guess is the choice, else the coefficients are coded once more);
-// 12: fixed, one encoding.
-void BM_EncodeMesh(benchmark::State& state) {
+// 12: fixed, one encoding. `reconstruct`: EncodeOptions::reconstruct (false: the file alone, as
+// a caller that only writes it; the same bytes).
+void encode_mesh_benchmark(benchmark::State& state, bool reconstruct) {
   const bench::BenchMesh& mesh = sr_mesh();
   MeshFixture f = mesh_fixture();
   EncodeOptions o = mesh_encode_options();
   o.base_position_bits = static_cast<int>(state.range(0));
+  o.reconstruct = reconstruct;
   EncodedMesh::Seconds sum;
   std::optional<EncodedMesh> last;
   for (auto _ : state) {
@@ -204,7 +207,18 @@ void BM_EncodeMesh(benchmark::State& state) {
   }
   if (last && o.base_position_bits != 0) {  // this variant's own figures
     f.bpv = 8.0 * last->file.size() / f.sr_vertices;
-    f.psnr = psnr(last->reconstruction, last->sr_positions);
+    if (reconstruct) {
+      f.psnr = psnr(last->reconstruction, last->sr_positions);
+    } else {  // untimed: what the file decodes to
+      const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(last->file.data()),
+                                           last->file.size());
+      auto d = decode_mesh(bytes, {}, "bench");
+      if (!d || d->positions.size() != f.sr_vertices) {
+        state.SkipWithError("decode failed");
+        return;
+      }
+      f.psnr = psnr(d->positions, last->sr_positions);
+    }
   }
   set_mesh_counters(state, f);
   // Where the time goes (wall milliseconds per encode_mesh call).
@@ -215,7 +229,15 @@ void BM_EncodeMesh(benchmark::State& state) {
   state.counters["ms_entropy"] = benchmark::Counter(1e3 * sum.entropy, per_encode);
   state.counters["ms_allocate"] = benchmark::Counter(1e3 * sum.allocate, per_encode);
 }
+void BM_EncodeMesh(benchmark::State& state) {
+  encode_mesh_benchmark(state, true);
+}
 BENCHMARK(BM_EncodeMesh)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
+
+void BM_EncodeMeshNoReconstruction(benchmark::State& state) {
+  encode_mesh_benchmark(state, false);
+}
+BENCHMARK(BM_EncodeMeshNoReconstruction)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
 
 void BM_DecodeMesh(benchmark::State& state) {
   const MeshFixture& f = mesh_fixture();
@@ -330,12 +352,17 @@ class RatioReporter : public benchmark::ConsoleReporter {
       std::printf(
           "decode_mesh, entropy decoding + synthesis: %.2f M SR vertices/s (target >= 10)\n",
           core * 1e-6);
-    for (const char* variant : {"BM_EncodeMesh/0", "BM_EncodeMesh/12"}) {
-      const double encode = rate(variant);
-      if (encode > 0)
-        std::printf("encode_mesh (%s): %.2f M SR vertices/s (target >= 2)\n", variant,
-                    encode * 1e-6);
-    }
+    for (const char* bits : {"0", "12"})
+      for (bool reconstruct : {true, false}) {
+        const std::string variant =
+            std::string(reconstruct ? "BM_EncodeMesh/" : "BM_EncodeMeshNoReconstruction/") + bits;
+        const double encode = rate(variant);
+        if (encode > 0)
+          std::printf("encode_mesh (%s, %s): %.2f M SR vertices/s (wall; target >= 2)\n",
+                      variant.c_str(),
+                      reconstruct ? "with the reconstruction" : "file only, no reconstruction",
+                      encode * 1e-6);
+      }
     for (const char* peer : {"BM_DracoDecode/14", "BM_DracoDecode/11"}) {
       const double draco = rate(peer);
       if (draco <= 0) continue;

@@ -171,6 +171,40 @@ TEST(MeshCodec, SameBytesForAnyThreadCount) {
   }
 }
 
+// reconstruct = false skips the decoder's result and nothing else: the same file and figures,
+// an empty reconstruction (also after a PSNR search, which measures trial reconstructions).
+TEST(MeshCodec, SameBytesWithoutReconstruction) {
+  struct Case {
+    uint64_t max_bytes = 0;
+    double target_psnr = 0;
+    int base_bits = 0;
+  };
+  for (const Case& c : {Case{}, Case{8000}, Case{2500}, Case{6000, 0, 12}, Case{0, 70}}) {
+    EncodeOptions with, without;
+    with.max_bytes = without.max_bytes = c.max_bytes;
+    with.target_psnr = without.target_psnr = c.target_psnr;
+    with.base_position_bits = without.base_position_bits = c.base_bits;
+    without.reconstruct = false;
+    auto a = encode_mesh(sample().hierarchy, sample().positions, with);
+    auto b = encode_mesh(sample().hierarchy, sample().positions, without);
+    ASSERT_TRUE(a.ok() && b.ok()) << c.max_bytes << " " << c.target_psnr;
+    EXPECT_EQ(a->file, b->file) << c.max_bytes << " " << c.target_psnr;
+    EXPECT_EQ(a->reconstruction.size(), a->sr_positions.size());
+    EXPECT_TRUE(b->reconstruction.empty());
+    EXPECT_EQ(a->sr_positions, b->sr_positions);
+    EXPECT_EQ(a->input_vertex, b->input_vertex);
+    EXPECT_EQ(a->estimated_distortion, b->estimated_distortion);
+    EXPECT_EQ(a->coefficient_bytes, b->coefficient_bytes);
+    EXPECT_EQ(a->layers, b->layers);
+    ASSERT_EQ(a->streams.size(), b->streams.size());
+    for (size_t s = 0; s < a->streams.size(); ++s)
+      EXPECT_EQ(a->streams[s].coded_bytes, b->streams[s].coded_bytes) << s;
+    auto d = decode_mesh(bytes_of(b->file));
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    EXPECT_EQ(d->positions, a->reconstruction);
+  }
+}
+
 TEST(MeshCodec, PsnrTargetIsReachedWithASmallerFile) {
   EncodeOptions o;
   o.target_psnr = 70;

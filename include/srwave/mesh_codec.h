@@ -53,6 +53,7 @@ struct EncodeOptions {
   bool rd_table = true;                 // write the chunk of estimated distortions (`srwave info`)
   uint32_t reference_vertex_count = 0;  // vertices of the user's original mesh (bits per vertex)
   int threads = 0;                      // 0: all cores; results are the same for any count
+  bool reconstruct = true;  // fill EncodedMesh::reconstruction (false: left empty, same file)
 };
 
 // One coefficient stream of a file: the global levels, the patch borders, or one patch.
@@ -69,7 +70,7 @@ struct StreamSummary {
 struct EncodedMesh {
   std::string file;  // the .srw bytes
   // The decoder's hierarchy (its base vertex and face order come from Draco) and what decoding
-  // the whole file gives, in that hierarchy's vertex order.
+  // the whole file gives, in that hierarchy's vertex order (empty unless options.reconstruct).
   SrHierarchy hierarchy;
   std::vector<Vec3d> reconstruction;
   std::vector<Vec3d> sr_positions;     // the SR input in the same order (base vertices quantised)

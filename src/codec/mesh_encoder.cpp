@@ -100,7 +100,7 @@ class Encoder {
   uint64_t fixed_bytes() const;
   int choose_base_bits(uint64_t budget);
   Result<uint64_t> psnr_budget(EncodedMesh* out);
-  Result<std::string> assemble(uint64_t budget, EncodedMesh* out);
+  Result<std::string> assemble(uint64_t budget, EncodedMesh* out, bool reconstruct = true);
   std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
 
   const SrHierarchy& input_h_;
@@ -368,14 +368,15 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
                                std::move(positions_));
 }
 
-// Cuts the streams for `budget` bytes of file (UINT64_MAX: all), lays them out in layers and
-// writes the container. Fills `out`'s figures when given.
 uint64_t Encoder::fixed_bytes() const {
   return kContainerFixed + 3 * kChunkIndex + header_.size() + base_.bytes.size() +
          segmentation_bytes_.size() + (o_.rd_table ? kChunkIndex + 2 * layouts_.size() : 0);
 }
 
-Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
+// Cuts the streams for `budget` bytes of file (UINT64_MAX: all), lays them out in layers and
+// writes the container. Fills `out`'s figures when given, and its reconstruction if asked (the
+// file is the same either way).
+Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out, bool reconstruct) {
   const bool table = o_.rd_table;
   const uint64_t fixed = fixed_bytes();
   const uint64_t per_part = kChunkIndex + (table ? 2 : 0);
@@ -458,9 +459,13 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out) {
         sum.distortion = final_distortion[s];
         out->streams.push_back(sum);
       }
-      std::vector<uint64_t> keep(streams_.size());
-      for (uint32_t s = 0; s < streams_.size(); ++s) keep[s] = allocation.stream_bytes(curves, s);
-      out->reconstruction = reconstruct_cut(keep);
+      if (reconstruct) {
+        std::vector<uint64_t> keep(streams_.size());
+        for (uint32_t s = 0; s < streams_.size(); ++s) keep[s] = allocation.stream_bytes(curves, s);
+        out->reconstruction = reconstruct_cut(keep);
+      } else {
+        out->reconstruction = {};  // not one a PSNR search left
+      }
     }
     return file;
   }
@@ -557,7 +562,7 @@ Result<EncodedMesh> Encoder::run() {
       SRWAVE_TRY(find_budget());
     }
   }
-  auto file = assemble(budget, &out);
+  auto file = assemble(budget, &out, o_.reconstruct);
   if (!file) return file.error();
   seconds_.allocate = seconds_since(t);
   out.file = std::move(file.value());
