@@ -176,13 +176,14 @@ void add_remesh_command(CLI::App& app, CommandList& commands) {
                   "subdivision levels [default: the fewest, at least 3, that make the SR mesh at "
                   "least 4x as dense as the input]")
       ->check(CLI::Range(1, kMaxLevels));
-  sub->add_option("--base-vertices", args->base_vertices,
-                  fmt::format("vertices of the base complex [default: the smallest of {0}, "
-                              "2x{0}, 4x{0}, ... up to a quarter of the input whose refinement "
-                              "has no flipped face, >= {1:g} % normal coefficients and a quick "
-                              "PSNR >= {2:g} dB]",
-                              kDefaultBaseVertices, 100 * RemeshOptions{}.accept_normal_share,
-                              RemeshOptions{}.accept_check_psnr_db))
+  sub->add_option(
+         "--base-vertices", args->base_vertices,
+         fmt::format("vertices of the base complex [default: the smallest of {0}, "
+                     "1.41x{0}, 2x{0}, 2.83x{0}, ... up to a quarter of the input whose refinement "
+                     "has no flipped face, >= {1:g} % normal coefficients and a quick "
+                     "PSNR >= {2:g} dB]",
+                     kDefaultBaseVertices, 100 * RemeshOptions{}.accept_normal_share,
+                     RemeshOptions{}.accept_check_psnr_db))
       ->check(CLI::Range(4u, 1u << 24));
   sub->add_option("--base-max-error", args->base_max_error,
                   fmt::format("no base collapse may leave an input vertex farther than this "

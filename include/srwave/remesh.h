@@ -51,9 +51,9 @@ struct RemeshOptions {
   // times as dense as the input (vertex counts): the remeshing error floor falls with density.
   double density = 4;
   int min_levels = 3;
-  // Automatic base size: bases of K, 2K, 4K, ... vertices (K = kDefaultBaseVertices; up to a
-  // quarter of the input, which is the last candidate) are refined from the smallest up until one
-  // passes: no flipped face, at least accept_normal_share normal coefficients and a quick PSNR
+  // Automatic base size: bases of K, 1.41K, 2K, 2.83K, ... vertices (K = kDefaultBaseVertices; up
+  // to a quarter of the input, which is the last candidate) are refined from the smallest up until
+  // one passes: no flipped face, at least accept_normal_share normal coefficients and a quick PSNR
   // (RemeshReport::check_psnr_db) of at least accept_check_psnr_db; else the best one tried.
   // Bases with a triangle pointing against the input are skipped; with explicit levels, so are
   // bases whose SR mesh would exceed kMaxDensity times the input vertex count.

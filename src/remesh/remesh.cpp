@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <numbers>
@@ -340,10 +341,14 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
   if (opt.base_vertices) {
     targets.push_back(std::min(opt.base_vertices, nv));
   } else {
-    // K, 2K, 4K, ... up to a quarter of the input, and the quarter itself (decreasing).
+    // K, 1.41K, 2K, 2.83K, ... up to a quarter of the input, and the quarter itself (decreasing).
     const uint32_t cap = std::max(nv / 4, 4u);
     const uint32_t k = std::min(kDefaultBaseVertices, cap);
-    for (uint32_t m = k; m <= cap && m <= k * 16; m *= 2) targets.insert(targets.begin(), m);
+    for (int i = 0;; ++i) {
+      const auto m = static_cast<uint32_t>(std::lround(k * std::exp2(0.5 * i)));
+      if (m > cap || m > k * 16) break;
+      targets.insert(targets.begin(), m);
+    }
     if (targets.front() < cap && cap <= k * 32) targets.insert(targets.begin(), cap);
   }
   const double bound = opt.base_max_error >= 0 ? opt.base_max_error
