@@ -26,7 +26,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     // Whatever the reader accepts, the later stages' entry points must handle.
     (void)srwave::find_face_defects(*mesh);
     (void)srwave::analyze_topology(mesh->triangles, static_cast<uint32_t>(mesh->positions.size()));
-    (void)srwave::build_connectivity(mesh->triangles, static_cast<uint32_t>(mesh->positions.size()));
+    (void)srwave::build_connectivity(mesh->triangles,
+                                     static_cast<uint32_t>(mesh->positions.size()));
   }
   return 0;
 }
