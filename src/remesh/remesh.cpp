@@ -357,8 +357,8 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
   const double max_error = bound > 0 ? bound * v.diagonal : std::numeric_limits<double>::infinity();
   auto bases = remesh_detail::build_base_complexes(input, targets, opt.flip_base_edges, max_error);
   if (!bases) return bases.error();
-  // Candidates from the smallest up; with explicit levels, those with an
-  // SR mesh of at most kMaxDensity times the input (the smallest base is always a candidate).
+  // Candidates from the smallest up; with explicit levels, those with an SR mesh of at most
+  // kMaxDensity times the input (the smallest base is always a candidate).
   std::vector<size_t> candidates;
   for (size_t i = bases->size(); i-- > 0;) {
     const TriMesh& bm = (*bases)[i].mesh;
@@ -380,9 +380,11 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
     Trial trial;
     RemeshReport& r = trial.result.report;
     r.seconds = seconds;
+    const auto tb = Clock::now();
     auto base_error = max_distance(input.positions, (*bases)[i].mesh);
     if (!base_error) return base_error.error();
     r.base_error = *base_error / v.diagonal;
+    r.seconds.base += seconds_since(tb);
     SRWAVE_TRY(refine_on_base(v, std::move((*bases)[i]), opt, name, progress, trial));
     seconds = r.seconds;
     trials.push_back({r.base_vertices, r.levels, r.flipped_faces, r.normal_share, r.check_psnr_db});
