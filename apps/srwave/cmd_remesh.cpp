@@ -105,8 +105,10 @@ void print_text(const RemeshArgs& args, const RemeshReport& r) {
   if (r.trials.size() > 1) {
     fmt::print("tried:   ");
     for (const RemeshTrial& t : r.trials)
-      fmt::print(" base {} ({} flipped, {:.1f} % normal, quick PSNR {:.1f} dB);", t.base_vertices,
-                 t.flipped_faces, 100 * t.normal_share, t.check_psnr_db);
+      fmt::print(" base {} ({} flipped, {:.1f} % normal, quick PSNR {});", t.base_vertices,
+                 t.flipped_faces, 100 * t.normal_share,
+                 std::isnan(t.check_psnr_db) ? std::string("not measured")
+                                             : fmt::format("{:.1f} dB", t.check_psnr_db));
     fmt::print("\n");
   }
   fmt::print("normal:   {:.2f} % of coefficients purely normal, {:.4f} % of energy normal\n",
