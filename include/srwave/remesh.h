@@ -55,8 +55,8 @@ struct RemeshOptions {
   // to a quarter of the input, which is the last candidate) are refined from the smallest up until
   // one passes: no flipped face, at least accept_normal_share normal coefficients and a quick PSNR
   // (RemeshReport::check_psnr_db) of at least accept_check_psnr_db; else the best one tried.
-  // Bases with a triangle pointing against the input are skipped; with explicit levels, so are
-  // bases whose SR mesh would exceed kMaxDensity times the input vertex count.
+  // With explicit levels, bases whose SR mesh would exceed kMaxDensity times the input vertex
+  // count are skipped.
   double accept_normal_share = 0.9;
   double accept_check_psnr_db = 78;
   // No collapse of the base complex may leave an input vertex farther than this fraction of the

@@ -6,7 +6,6 @@
 
 #include <fmt/format.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -74,31 +73,22 @@ int default_levels(const TriMesh& base, size_t input_vertices, const RemeshOptio
   return std::max(levels, 1);
 }
 
-struct Evaluation {
-  size_t flipped = 0, degenerate = 0;
-};
-
-// Flipped faces (only when check_flips: the refinement counts them otherwise) and degenerate ones.
-Evaluation check_faces(const TriMesh& sr, const TriMesh& input, const SurfaceIndex& index,
-                       bool check_flips) {
-  std::atomic<size_t> flipped{0}, degenerate{0};
+// Faces of zero area or with a smallest angle below 0.01 degree.
+size_t degenerate_faces(const TriMesh& mesh) {
   constexpr double kDegenerate = 0.01 * std::numbers::pi / 180;
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, sr.triangles.size(), 4096),
-      [&](const tbb::blocked_range<size_t>& r) {
-        size_t fl = 0, dg = 0;
-        remesh_detail::HitHint hint;
+  return tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, mesh.triangles.size(), 4096), size_t{0},
+      [&](const tbb::blocked_range<size_t>& r, size_t count) {
         for (size_t f = r.begin(); f < r.end(); ++f) {
-          const Tri& t = sr.triangles[f];
-          const Vec3d &a = sr.positions[t[0]], &b = sr.positions[t[1]], &c = sr.positions[t[2]];
-          const Vec3d n = cross(b - a, c - a);
-          if (!(squared_norm(n) > 0) || remesh_detail::min_angle(a, b, c) < kDegenerate) ++dg;
-          if (check_flips) fl += remesh_detail::flipped_against_input(a, b, c, input, index, &hint);
+          const Tri& t = mesh.triangles[f];
+          const Vec3d &a = mesh.positions[t[0]], &b = mesh.positions[t[1]],
+                      &c = mesh.positions[t[2]];
+          count += !(squared_norm(cross(b - a, c - a)) > 0) ||
+                   remesh_detail::min_angle(a, b, c) < kDegenerate;
         }
-        flipped += fl;
-        degenerate += dg;
-      });
-  return {flipped.load(), degenerate.load()};
+        return count;
+      },
+      std::plus<>());
 }
 
 // Shares of purely normal coefficients and of normal energy under the unlifted Butterfly analysis.
@@ -173,10 +163,11 @@ struct Trial {
 };
 
 // Regions, refinement and the quick check on one base complex; fills the trial's result (its
-// report's base, level, output, check and stage-time fields).
+// report's base, level, output and check fields) and adds to the stage times.
 Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const RemeshOptions& opt,
                       const std::string& name,
-                      const std::function<void(const char*, double)>& progress, Trial& trial) {
+                      const std::function<void(const char*, double)>& progress,
+                      RemeshStageTimes& seconds, Trial& trial) {
   RemeshResult& result = trial.result;
   const TriMesh& input = v.input;
   const SurfaceIndex& input_index = *v.index;
@@ -192,7 +183,7 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const
       build_hierarchy(result.base.triangles, rep.base_vertices, rep.levels, name + " base complex");
   if (!h) return h.error();
   result.hierarchy = std::move(*h);
-  rep.seconds.base += seconds_since(t);
+  seconds.base += seconds_since(t);
 
   progress("regions", 0.15);
   t = Clock::now();
@@ -220,7 +211,7 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const
       remesh_detail::assign_regions(param_mesh, result.base, *base_index);
   const remesh_detail::PiercingIndex piercing(input, regions, input_index,
                                               param_index ? &param_mesh : nullptr);
-  rep.seconds.regions += seconds_since(t);
+  seconds.regions += seconds_since(t);
 
   progress("refine", 0.2);
   t = Clock::now();
@@ -242,7 +233,7 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const
   rep.flipped_faces = refined.finest_flipped;
   rep.sr_vertices = result.hierarchy.total_vertex_count();
   rep.sr_faces = result.hierarchy.face_count.back();
-  rep.seconds.refine += seconds_since(t);
+  seconds.refine += seconds_since(t);
 
   progress("check", 0.8);
   t = Clock::now();
@@ -252,7 +243,7 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const
   rep.check_psnr_db = std::numeric_limits<double>::quiet_NaN();
   // The distance check only where the cheaper ones pass (it needs the SR mesh's index).
   if (opt.base_vertices || rep.flipped_faces > 0 || rep.normal_share < opt.accept_normal_share) {
-    rep.seconds.check += seconds_since(t);
+    seconds.check += seconds_since(t);
     return Ok{};
   }
   const TriMesh& sr = trial.sr;
@@ -266,12 +257,13 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const
   rep.check_psnr_db =
       rms > 0 ? 20 * std::log10(v.diagonal / rms) : std::numeric_limits<double>::infinity();
   trial.sr_index.emplace(std::move(*sr_index));
-  rep.seconds.check += seconds_since(t);
+  seconds.check += seconds_since(t);
   return Ok{};
 }
 
 // The evaluation of the chosen trial: two-sided distance, angles, degenerate faces.
-Status evaluate_output(const Validated& v, const RemeshOptions& opt, Trial& trial) {
+Status evaluate_output(const Validated& v, const RemeshOptions& opt, RemeshStageTimes& seconds,
+                       Trial& trial) {
   const auto t = Clock::now();
   RemeshReport& rep = trial.result.report;
   const TriMesh& sr = trial.sr;
@@ -281,7 +273,7 @@ Status evaluate_output(const Validated& v, const RemeshOptions& opt, Trial& tria
     trial.sr_index.emplace(std::move(*index));
   }
   rep.sr_angles = angle_statistics(sr);
-  rep.degenerate_faces = check_faces(sr, v.input, *v.index, false).degenerate;
+  rep.degenerate_faces = degenerate_faces(sr);
   DistanceOptions d;
   d.samples = opt.error_samples;
   if (d.samples == 0 && sr.triangles.size() * kDefaultSamplesPerFace > kLargeOutputSamples)
@@ -290,7 +282,7 @@ Status evaluate_output(const Validated& v, const RemeshOptions& opt, Trial& tria
   auto distance = surface_distance(v.input, *v.index, sr, *trial.sr_index, d);
   if (!distance) return distance.error();
   rep.distance = std::move(*distance);
-  rep.seconds.evaluate += seconds_since(t);
+  seconds.evaluate += seconds_since(t);
   return Ok{};
 }
 
@@ -379,23 +371,19 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
     const size_t i = candidates[n];
     Trial trial;
     RemeshReport& r = trial.result.report;
-    r.seconds = seconds;
     const auto tb = Clock::now();
     auto base_error = max_distance(input.positions, (*bases)[i].mesh);
     if (!base_error) return base_error.error();
     r.base_error = *base_error / v.diagonal;
-    r.seconds.base += seconds_since(tb);
-    SRWAVE_TRY(refine_on_base(v, std::move((*bases)[i]), opt, name, progress, trial));
-    seconds = r.seconds;
+    seconds.base += seconds_since(tb);
+    SRWAVE_TRY(refine_on_base(v, std::move((*bases)[i]), opt, name, progress, seconds, trial));
     trials.push_back({r.base_vertices, r.levels, r.flipped_faces, r.normal_share, r.check_psnr_db});
     if (!best || ranks_above(r, best->result.report, opt)) best = std::move(trial);
     if (opt.base_vertices || acceptable(best->result.report, opt)) break;
   }
   if (opt.evaluate) {
     progress("evaluate", 0.9);
-    best->result.report.seconds = seconds;
-    SRWAVE_TRY(evaluate_output(v, opt, *best));
-    seconds = best->result.report.seconds;
+    SRWAVE_TRY(evaluate_output(v, opt, seconds, *best));
   }
   RemeshResult result = std::move(best->result);
   RemeshReport& rep = result.report;
