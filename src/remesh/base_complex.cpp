@@ -38,18 +38,17 @@ Vec3d to_vec(const Point& p) {
 
 using InputIds = SurfaceMesh::Property_map<VertexIndex, uint32_t>;
 
-// The triangles around `v` as input vertex ids, in the mesh's orientation.
-std::vector<std::array<uint32_t, 3>> input_star(VertexIndex v, const SurfaceMesh& m,
-                                                const InputIds& ids) {
-  std::vector<std::array<uint32_t, 3>> star;
+// The triangles around `v` as input vertex ids, in the mesh's orientation, into `star`.
+void input_star(VertexIndex v, const SurfaceMesh& m, const InputIds& ids,
+                std::vector<std::array<uint32_t, 3>>* star) {
+  star->clear();
   for (HalfedgeIndex h : CGAL::halfedges_around_target(m.halfedge(v), m)) {
     if (m.is_border(h)) continue;
     std::array<uint32_t, 3> t{};
     int k = 0;
     for (VertexIndex u : CGAL::vertices_around_face(h, m)) t[k++] = ids[u];
-    star.push_back(t);
+    star->push_back(t);
   }
-  return star;
 }
 
 // Half-edge collapse: try the end point nearer to Lindstrom-Turk's optimal point first, then the
@@ -63,27 +62,33 @@ std::vector<std::array<uint32_t, 3>> input_star(VertexIndex v, const SurfaceMesh
 // normal piercing cannot bring back what the base misses.
 class EndpointPlacement {
  public:
+  // `border`: per input vertex, whether it lies on the input's boundary. Collapses keep
+  // boundaries, so a vertex stays on it or off it (cheaper than walking its star each time).
   EndpointPlacement(const CollapseMap* map, const std::vector<Vec3d>* input, InputIds ids,
-                    double max_error)
-      : map_(map), input_(input), ids_(ids), max_error_sq_(max_error * max_error) {}
+                    const std::vector<uint8_t>* border, double max_error)
+      : map_(map),
+        input_(input),
+        ids_(ids),
+        border_(*border),
+        max_error_sq_(max_error * max_error) {}
 
   template <class Profile>
   boost::optional<typename Profile::Point> operator()(const Profile& profile) const {
-    const SurfaceMesh& m = profile.surface_mesh();
-    const bool border0 = bool(CGAL::is_border(profile.v0(), m));
-    const bool border1 = bool(CGAL::is_border(profile.v1(), m));
+    const bool border0 = border_[ids_[profile.v0()]] != 0;
+    const bool border1 = border_[ids_[profile.v1()]] != 0;
+    const double before = star_min_angle_cos(profile);
     bool keep0 = true;  // first candidate: keep v0 (at p0), remove v1
     if (border0 != border1) {
       keep0 = border0;
-      if (acceptable(profile, keep0)) return keep0 ? profile.p0() : profile.p1();
+      if (acceptable(profile, keep0, before)) return keep0 ? profile.p0() : profile.p1();
       return boost::none;
     }
     const boost::optional<Point> best = optimal_(profile);
     if (best &&
         CGAL::squared_distance(*best, profile.p1()) < CGAL::squared_distance(*best, profile.p0()))
       keep0 = false;
-    if (acceptable(profile, keep0)) return keep0 ? profile.p0() : profile.p1();
-    if (acceptable(profile, !keep0)) return !keep0 ? profile.p0() : profile.p1();
+    if (acceptable(profile, keep0, before)) return keep0 ? profile.p0() : profile.p1();
+    if (acceptable(profile, !keep0, before)) return !keep0 ? profile.p0() : profile.p1();
     return boost::none;
   }
 
@@ -91,37 +96,53 @@ class EndpointPlacement {
   static constexpr double kGoodAngleCos = 0.9848078;  // cos(10 degrees)
   static constexpr double kMaxTurnCos = 0.5;          // 60 degrees
 
+  // The cosine of the smallest angle of the triangles around the edge, before the collapse (the
+  // same for both candidates).
   template <class Profile>
-  bool acceptable(const Profile& profile, bool keep0) const {
-    const Point& q = keep0 ? profile.p0() : profile.p1();
-    const auto& triangles = profile.triangles();
-    auto it = triangles.begin();
-    if (profile.left_face_exists()) ++it;
-    if (profile.right_face_exists()) ++it;
+  static double star_min_angle_cos(const Profile& profile) {
     const SurfaceMesh& m = profile.surface_mesh();
-    double before = -1, after = -1;  // cosines of the smallest angles: larger is worse
-    for (auto t = triangles.begin(); t != triangles.end(); ++t) {
+    double before = -1;
+    for (const auto& t : profile.triangles())
+      before = std::max(before, min_angle_cos(to_vec(m.point(t.v0)), to_vec(m.point(t.v1)),
+                                              to_vec(m.point(t.v2))));
+    return before;
+  }
+
+  template <class Profile>
+  bool acceptable(const Profile& profile, bool keep0, double before) const {
+    const Vec3d q = to_vec(keep0 ? profile.p0() : profile.p1());
+    const auto& triangles = profile.triangles();
+    auto t = triangles.begin();  // the triangles that vanish come first
+    if (profile.left_face_exists()) ++t;
+    if (profile.right_face_exists()) ++t;
+    const SurfaceMesh& m = profile.surface_mesh();
+    double after = -1;  // cosine of the smallest angle: larger is worse
+    for (; t != triangles.end(); ++t) {
       const Vec3d a = to_vec(m.point(t->v0)), b = to_vec(m.point(t->v1)),
                   c = to_vec(m.point(t->v2));
-      before = std::max(before, min_angle_cos(a, b, c));
-      if (std::distance(triangles.begin(), t) < std::distance(triangles.begin(), it)) continue;
-      const Vec3d nb = to_vec(q);
-      const Vec3d n0 = normalized(cross(b - a, c - a)), n1 = normalized(cross(nb - a, c - a));
-      if (dot(n0, n1) < kMaxTurnCos) return false;
-      after = std::max(after, min_angle_cos(a, nb, c));
+      const Vec3d n0 = cross(b - a, c - a), n1 = cross(q - a, c - a);
+      // The turn's cosine below kMaxTurnCos, without normalising either normal.
+      const double d = dot(n0, n1);
+      if (!(d > 0) || d * d < kMaxTurnCos * kMaxTurnCos * squared_norm(n0) * squared_norm(n1))
+        return false;
+      after = std::max(after, min_angle_cos(a, q, c));
     }
     if (after > std::max(kGoodAngleCos, before)) return false;
     return within_error(m, keep0 ? profile.v1() : profile.v0(), keep0 ? profile.v0() : profile.v1(),
-                        q);
+                        keep0 ? profile.p0() : profile.p1());
   }
 
   bool within_error(const SurfaceMesh& m, VertexIndex removed, VertexIndex kept,
                     const Point& q) const {
     if (!std::isfinite(max_error_sq_)) return true;
     const uint32_t removed_id = ids_[removed], kept_id = ids_[kept];
-    std::vector<uint32_t> points{removed_id};
-    std::vector<Kernel::Triangle_3> fan;
-    for (const auto& t : input_star(removed, m, ids_)) {
+    // Scratch buffers kept across calls: this runs for every candidate collapse.
+    std::vector<uint32_t>& points = points_;
+    std::vector<Kernel::Triangle_3>& fan = fan_;
+    points.assign(1, removed_id);
+    fan.clear();
+    input_star(removed, m, ids_, &star_);
+    for (const auto& t : star_) {
       map_->points_over(t[0], t[1], t[2], &points);
       if (t[0] == kept_id || t[1] == kept_id || t[2] == kept_id) continue;  // vanishes
       Point corner[3];
@@ -149,7 +170,11 @@ class EndpointPlacement {
   const CollapseMap* map_;
   const std::vector<Vec3d>* input_;
   InputIds ids_;
+  const std::vector<uint8_t>& border_;
   double max_error_sq_;
+  mutable std::vector<uint32_t> points_;
+  mutable std::vector<Kernel::Triangle_3> fan_;
+  mutable std::vector<std::array<uint32_t, 3>> star_;
 };
 
 // Keeps the input id of the surviving vertex, the vertex count for the stop predicate and the
@@ -158,6 +183,7 @@ struct CollapseVisitor : SMS::Edge_collapse_visitor_base<SurfaceMesh> {
   InputIds* input_id = nullptr;
   size_t* vertices = nullptr;
   CollapseMap* map = nullptr;
+  std::vector<std::array<uint32_t, 3>> star;  // scratch
 
   template <class Profile>
   void OnCollapsing(const Profile& profile, const boost::optional<Point>& placement) {
@@ -166,7 +192,8 @@ struct CollapseVisitor : SMS::Edge_collapse_visitor_base<SurfaceMesh> {
     const bool keep0 = *placement == profile.p0();
     const VertexIndex removed = keep0 ? profile.v1() : profile.v0();
     const VertexIndex kept = keep0 ? profile.v0() : profile.v1();
-    map->collapse((*input_id)[removed], (*input_id)[kept], input_star(removed, m, *input_id));
+    input_star(removed, m, *input_id, &star);
+    map->collapse((*input_id)[removed], (*input_id)[kept], star);
   }
 
   template <class Profile>
@@ -234,9 +261,10 @@ double min_angle_cos(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
   // The smallest angle faces the shortest side (law of cosines; no trigonometry, since this runs
   // for every candidate collapse).
   double l[3] = {squared_norm(b - c), squared_norm(c - a), squared_norm(a - b)};
-  std::sort(l, l + 3);
-  if (!(l[0] > 0)) return 1;
-  return std::clamp((l[1] + l[2] - l[0]) / (2 * std::sqrt(l[1] * l[2])), -1.0, 1.0);
+  const int s = l[0] <= l[1] ? (l[0] <= l[2] ? 0 : 2) : (l[1] <= l[2] ? 1 : 2);
+  const double shortest = l[s], u = l[(s + 1) % 3], w = l[(s + 2) % 3];
+  if (!(shortest > 0)) return 1;
+  return std::clamp((u + w - shortest) / (2 * std::sqrt(u * w)), -1.0, 1.0);
 }
 
 double min_angle(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
@@ -292,7 +320,9 @@ Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
   visitor.vertices = &vertices;
   CollapseMap map(input.positions);
   visitor.map = &map;
-  const EndpointPlacement placement(&map, &input.positions, input_id, max_error);
+  std::vector<uint8_t> border(input.positions.size(), 0);
+  for (VertexIndex v : sm.vertices()) border[input_id[v]] = CGAL::is_border(v, sm) ? 1 : 0;
+  const EndpointPlacement placement(&map, &input.positions, input_id, &border, max_error);
   std::vector<BaseComplex> bases;
   for (uint32_t target : targets) {
     const VertexCountStop stop{&vertices, target};
