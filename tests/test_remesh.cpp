@@ -58,18 +58,26 @@ RemeshResult remesh_and_check(const TriMesh& input, const Expect& expect,
   EXPECT_GT(rep.sr_angles.min_degrees, 0.01);
   if (!options.base_vertices) {
     // The automatic size: every base tried before the chosen one failed the acceptance test,
-    // and the chosen one is the last tried (it passes) or the best of them.
+    // and the chosen one is the last tried (it passes) or the best of them. A base is tried a
+    // second time, with one level more, only when the quick PSNR alone failed.
     EXPECT_FALSE(rep.trials.empty());
     for (size_t i = 0; i + 1 < rep.trials.size(); ++i) {
       const RemeshTrial& t = rep.trials[i];
-      EXPECT_LT(t.base_vertices, rep.trials[i + 1].base_vertices);
-      EXPECT_FALSE(t.flipped_faces == 0 && t.normal_share >= options.accept_normal_share &&
-                   t.check_psnr_db >= options.accept_check_psnr_db)
+      const RemeshTrial& next = rep.trials[i + 1];
+      const bool normal = t.flipped_faces == 0 && t.normal_share >= options.accept_normal_share;
+      if (t.base_vertices == next.base_vertices) {
+        EXPECT_EQ(next.levels, t.levels + 1);
+        EXPECT_TRUE(normal) << "base " << t.base_vertices << " got a level more";
+      } else {
+        EXPECT_LT(t.base_vertices, next.base_vertices);
+      }
+      EXPECT_FALSE(normal && t.check_psnr_db >= options.accept_check_psnr_db)
           << "base " << t.base_vertices << " passed but was not chosen";
     }
     const RemeshTrial& last = rep.trials.back();
     if (last.flipped_faces == 0 && last.check_psnr_db >= options.accept_check_psnr_db) {
       EXPECT_EQ(last.base_vertices, rep.base_vertices);
+      EXPECT_EQ(last.levels, rep.levels);
     }
   }
   return std::move(r.value());
@@ -215,8 +223,12 @@ TEST(Remesh, FandiskSample) {
   auto m = read_mesh(testing::sample_mesh("fandisk.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
   // Creases: the untangling pass leaves no face pointing against the input. Parameter points
-  // where the piercing leaves the vertex's part of the input: fewer normal coefficients.
-  remesh_and_check(*m, {.min_psnr = 77, .min_normal_share = 0.93, .max_flipped = 0});
+  // where the piercing leaves the vertex's part of the input: fewer normal coefficients. A crease
+  // across a face loses half its error per level, so a base of a few hundred vertices passes
+  // with one level more than the density asks for (1618 base vertices before).
+  const RemeshResult r =
+      remesh_and_check(*m, {.min_psnr = 78, .min_normal_share = 0.93, .max_flipped = 0});
+  EXPECT_LE(r.report.base_vertices, 700u);
 }
 
 TEST(Remesh, LionHeadSampleHasNoFlippedFacesAtAFewHundredBaseVertices) {

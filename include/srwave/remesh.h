@@ -38,6 +38,10 @@ namespace srwave {
 
 inline constexpr uint32_t kDefaultBaseVertices = 300;
 inline constexpr double kMaxDensity = 64;
+// With automatic levels, a base that fails the acceptance test only on the quick PSNR is refined
+// once more with one level more, if its SR mesh then stays within this many times the input
+// vertex count: creases and other sharp features lose half their error per level.
+inline constexpr double kMaxExtraLevelDensity = 32;
 inline constexpr double kDefaultBaseMaxError = 0.005;  // RemeshOptions::base_max_error
 // Area samples per direction for the remeshing error when the metrics default (10 per face of
 // the sampled mesh) would be larger: keeps large outputs' evaluation within seconds
@@ -56,7 +60,8 @@ struct RemeshOptions {
   // one passes: no flipped face, at least accept_normal_share normal coefficients and a quick PSNR
   // (RemeshReport::check_psnr_db) of at least accept_check_psnr_db; else the best one tried.
   // With explicit levels, bases whose SR mesh would exceed kMaxDensity times the input vertex
-  // count are skipped.
+  // count are skipped; with automatic levels, one more level may be tried on a base
+  // (kMaxExtraLevelDensity).
   double accept_normal_share = 0.9;
   double accept_check_psnr_db = 78;
   // No collapse of the base complex may leave an input vertex farther than this fraction of the

@@ -131,8 +131,8 @@ double rms_distance(const std::vector<Vec3d>& points, size_t stride, const Surfa
   return std::sqrt(sum / static_cast<double>(std::max<size_t>(n, 1)));
 }
 
-// Points per direction of the quick check: area samples of the input against the SR mesh, SR
-// vertices (about area-uniform on a semi-regular mesh) against the input.
+// Points per direction of the quick check: area samples of the input against the SR mesh and of
+// the SR mesh against the input.
 constexpr size_t kCheckSamples = 200'000;
 
 // The largest distance of `points` to `mesh`.
@@ -164,8 +164,8 @@ struct Trial {
 
 // Regions, refinement and the quick check on one base complex; fills the trial's result (its
 // report's base, level, output and check fields) and adds to the stage times.
-Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const RemeshOptions& opt,
-                      const std::string& name,
+Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, int levels,
+                      const RemeshOptions& opt, const std::string& name,
                       const std::function<void(const char*, double)>& progress,
                       RemeshStageTimes& seconds, Trial& trial) {
   RemeshResult& result = trial.result;
@@ -178,7 +178,7 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const
   rep.base_vertices = static_cast<uint32_t>(result.base.positions.size());
   rep.base_faces = static_cast<uint32_t>(result.base.triangles.size());
   rep.base_flips = base.flips;
-  rep.levels = opt.levels ? opt.levels : default_levels(result.base, nv, opt);
+  rep.levels = levels;
   auto h =
       build_hierarchy(result.base.triangles, rep.base_vertices, rep.levels, name + " base complex");
   if (!h) return h.error();
@@ -249,11 +249,11 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, const
   const TriMesh& sr = trial.sr;
   auto sr_index = SurfaceIndex::build(sr, "SR mesh");
   if (!sr_index) return sr_index.error();
-  const SurfaceSamples samples = sample_surface(input, kCheckSamples, 1);
+  // Area samples both ways: the SR mesh's vertices lie on the input (pierced), so its error sits
+  // inside its faces (creases cut across), which vertex samples miss.
   const double rms =
-      std::max(rms_distance(samples.points, 1, *sr_index),
-               rms_distance(result.positions,
-                            std::max<size_t>(1, sr.positions.size() / kCheckSamples), input_index));
+      std::max(rms_distance(sample_surface(input, kCheckSamples, 1).points, 1, *sr_index),
+               rms_distance(sample_surface(sr, kCheckSamples, 1).points, 1, input_index));
   rep.check_psnr_db =
       rms > 0 ? 20 * std::log10(v.diagonal / rms) : std::numeric_limits<double>::infinity();
   trial.sr_index.emplace(std::move(*sr_index));
@@ -374,12 +374,32 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
     const auto tb = Clock::now();
     auto base_error = max_distance(input.positions, (*bases)[i].mesh);
     if (!base_error) return base_error.error();
-    r.base_error = *base_error / v.diagonal;
+    const double base_error_relative = *base_error / v.diagonal;
+    r.base_error = base_error_relative;
     seconds.base += seconds_since(tb);
-    SRWAVE_TRY(refine_on_base(v, std::move((*bases)[i]), opt, name, progress, seconds, trial));
+    const int levels = opt.levels ? opt.levels : default_levels((*bases)[i].mesh, nv, opt);
+    // One more level when only the quick PSNR fails (creases), on a copy of the base.
+    const bool may_add_level =
+        !opt.levels && !opt.base_vertices &&
+        double(sr_vertex_count((*bases)[i].mesh, levels + 1)) <= kMaxExtraLevelDensity * nv;
+    std::optional<remesh_detail::BaseComplex> spare;
+    if (may_add_level) spare = (*bases)[i];
+    SRWAVE_TRY(
+        refine_on_base(v, std::move((*bases)[i]), levels, opt, name, progress, seconds, trial));
     trials.push_back({r.base_vertices, r.levels, r.flipped_faces, r.normal_share, r.check_psnr_db});
+    const bool psnr_only =
+        !acceptable(r, opt) && r.flipped_faces == 0 && r.normal_share >= opt.accept_normal_share;
     if (!best || ranks_above(r, best->result.report, opt)) best = std::move(trial);
     if (opt.base_vertices || acceptable(best->result.report, opt)) break;
+    if (!may_add_level || !psnr_only) continue;
+    Trial finer;
+    RemeshReport& f = finer.result.report;
+    f.base_error = base_error_relative;
+    SRWAVE_TRY(
+        refine_on_base(v, std::move(*spare), levels + 1, opt, name, progress, seconds, finer));
+    trials.push_back({f.base_vertices, f.levels, f.flipped_faces, f.normal_share, f.check_psnr_db});
+    if (ranks_above(f, best->result.report, opt)) best = std::move(finer);
+    if (acceptable(best->result.report, opt)) break;
   }
   if (opt.evaluate) {
     progress("evaluate", 0.9);
