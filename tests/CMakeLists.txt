@@ -17,3 +17,6 @@ foreach(source ${SRWAVE_TEST_SOURCES})
   target_link_libraries(${name} PRIVATE srwave_test_support GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The index's brute-force peer: CGAL's point-triangle distance and segment-triangle test.
+target_link_libraries(test_surface_index PRIVATE CGAL::CGAL)

@@ -16,8 +16,9 @@ namespace srwave {
 // finite coordinates. `name` prefixes the message ("REF: ...").
 Status check_measurable_mesh(const TriMesh& mesh, const char* name);
 
-// Closest-point queries on a triangle soup (an AABB tree). Build once, query from any number of
-// threads at the same time. Zero-area triangles are left out (they add no surface).
+// Closest-point and segment queries on a triangle soup (a bounding-volume hierarchy). Build once,
+// query from any number of threads at the same time. Zero-area triangles are left out (they add no
+// surface).
 class SurfaceIndex {
  public:
   struct Hit {
@@ -31,12 +32,16 @@ class SurfaceIndex {
   SurfaceIndex& operator=(SurfaceIndex&&) noexcept;
   ~SurfaceIndex();
 
+  // The closest point of the surface. Ties: among triangles at the same (computed) distance, the
+  // one with the smallest face id, whatever the tree's layout; a point on an edge or at a vertex
+  // is computed the same way for every triangle sharing it, so such ties are exact.
   Hit closest(const Vec3d& query) const;
-  // Same, starting the search from a previous hit on this surface (faster for nearby queries;
-  // the answer is the same closest distance).
+  // Same, with the distance to the hint's face as the starting bound (faster for nearby
+  // queries, such as the previous hit on this surface); the answer is the same as without.
   Hit closest(const Vec3d& query, const Hit& hint) const;
-  // The mesh faces that the segment from `from` to `to` crosses, at most `capacity` of them
-  // (any `capacity` of them when more cross); returns how many were written to `faces`.
+  // The mesh faces that the segment from `from` to `to` crosses (closed triangles; a segment in a
+  // triangle's plane does not cross it), at most `capacity` of them (any `capacity` of them when
+  // more cross); returns how many were written to `faces`.
   size_t crossed_faces(const Vec3d& from, const Vec3d& to, uint32_t* faces, size_t capacity) const;
 
  private:
