@@ -3,6 +3,9 @@
 // may query it at once. Node boxes are floats rounded outwards (half the memory traffic of
 // doubles, still conservative); triangles are doubles in leaf order, so a leaf is one run of
 // memory.
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
@@ -13,6 +16,7 @@
 #include <cfloat>
 #include <cmath>
 #include <limits>
+#include <new>
 
 #include "srwave/metrics.h"
 
@@ -35,9 +39,10 @@ struct Box {
   float lo[3], hi[3];
 };
 
-// Both children's boxes in the parent: one cache line decides which children to visit.
+// Both children's boxes in the parent: one cache line decides which children to visit. Bounds
+// are stored pairwise per axis (lo[axis][child]) so that both children are measured at once.
 struct alignas(64) Node {
-  Box box[2];
+  float lo[3][2], hi[3][2];
   uint32_t child[2];  // inner: node index; leaf: kLeaf | first triangle
   uint32_t count[2];  // leaf: number of triangles (0 for the empty second child of a tiny tree)
 };
@@ -68,6 +73,12 @@ void grow(Box& b, const Box& o) {
   for (int k = 0; k < 3; ++k)
     b.lo[k] = std::min(b.lo[k], o.lo[k]), b.hi[k] = std::max(b.hi[k], o.hi[k]);
 }
+void set_box(Node& n, int c, const Box& b) {
+  for (int k = 0; k < 3; ++k) n.lo[k][c] = b.lo[k], n.hi[k][c] = b.hi[k];
+}
+Box box_of(const Node& n, int c) {
+  return {{n.lo[0][c], n.lo[1][c], n.lo[2][c]}, {n.hi[0][c], n.hi[1][c], n.hi[2][c]}};
+}
 float half_area(const Box& b) {
   const float x = b.hi[0] - b.lo[0], y = b.hi[1] - b.lo[1], z = b.hi[2] - b.lo[2];
   return x * y + y * z + z * x;
@@ -75,15 +86,29 @@ float half_area(const Box& b) {
 
 // ---- Build ----
 
+// Arrays that the build fills in parallel without value-initialising them first (zeroing them
+// was a seventh of the build time). The element types are implicit-lifetime aggregates.
+template <class T>
+struct FreeArray {
+  void operator()(T* p) const { ::operator delete[](p, std::align_val_t{alignof(T)}); }
+};
+template <class T>
+using Array = std::unique_ptr<T[], FreeArray<T>>;
+template <class T>
+Array<T> uninitialized(size_t n) {
+  return Array<T>(static_cast<T*>(::operator new[](n * sizeof(T), std::align_val_t{alignof(T)})));
+}
+
 struct Ref {
   Box box;        // of the triangle
   uint32_t face;  // its mesh face
   float centroid(int axis) const { return 0.5f * (box.lo[axis] + box.hi[axis]); }
 };
 
-struct Split {
-  uint32_t mid;
-  Box left, right;
+// A range of refs with the bounds of their boxes and of their centroids.
+struct Range {
+  uint32_t begin, end;
+  Box box, centroids;
 };
 
 class Builder {
@@ -92,97 +117,106 @@ class Builder {
 
   // The root (index 0) over all refs.
   void build_root() {
-    const uint32_t n = static_cast<uint32_t>(refs_.size());
-    if (n <= kLeafSize) {
+    const Range all = range(0, static_cast<uint32_t>(refs_.size()));
+    if (all.end <= kLeafSize) {
       Node root{};
-      root.box[0] = bounds(0, n), root.box[1] = empty_box();
-      root.child[0] = kLeaf, root.child[1] = kLeaf | n;
-      root.count[0] = n, root.count[1] = 0;
+      set_box(root, 0, all.box), set_box(root, 1, empty_box());
+      root.child[0] = kLeaf, root.child[1] = kLeaf | all.end;
+      root.count[0] = all.end, root.count[1] = 0;
       nodes_[0] = root;
       count_ = 1;
       return;
     }
-    build(0, n, 0);
+    build(all, 0);
   }
   uint32_t node_count() const { return count_; }
 
  private:
-  Box bounds(uint32_t b, uint32_t e) const {
-    Box box = empty_box();
-    for (uint32_t i = b; i < e; ++i) grow(box, refs_[i].box);
-    return box;
-  }
-
-  // Partitions refs [b, e) (more than kLeafSize) in two: the binned SAH plane along the widest
-  // axis of the centroids, or the median when the depth is large or the centroids coincide.
-  Split split(uint32_t b, uint32_t e, int depth) {
-    float lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) lo[k] = FLT_MAX, hi[k] = -FLT_MAX;
-    for (uint32_t i = b; i < e; ++i)
+  Range range(uint32_t b, uint32_t e) const {
+    Range r{b, e, empty_box(), empty_box()};
+    for (uint32_t i = b; i < e; ++i) {
+      grow(r.box, refs_[i].box);
       for (int k = 0; k < 3; ++k) {
         const float c = refs_[i].centroid(k);
-        lo[k] = std::min(lo[k], c), hi[k] = std::max(hi[k], c);
+        r.centroids.lo[k] = std::min(r.centroids.lo[k], c);
+        r.centroids.hi[k] = std::max(r.centroids.hi[k], c);
       }
+    }
+    return r;
+  }
+
+  // Splits a range (more than kLeafSize refs) in two: the binned SAH plane along the widest axis
+  // of the centroids, or the median when the depth is large or the centroids coincide. The bins
+  // carry the children's bounds, so each level reads the refs twice (bin, partition).
+  std::pair<Range, Range> split(const Range& r, int depth) {
+    const Box& cb = r.centroids;
     int axis = 0;
     for (int k = 1; k < 3; ++k)
-      if (hi[k] - lo[k] > hi[axis] - lo[axis]) axis = k;
-    const float extent = hi[axis] - lo[axis];
+      if (cb.hi[k] - cb.lo[k] > cb.hi[axis] - cb.lo[axis]) axis = k;
+    const float extent = cb.hi[axis] - cb.lo[axis];
     if (!(extent > 0) || depth >= kMaxSahDepth) {
-      const uint32_t mid = b + (e - b) / 2;
+      const uint32_t mid = r.begin + (r.end - r.begin) / 2;
       if (extent > 0)
         std::nth_element(
-            refs_.begin() + b, refs_.begin() + mid, refs_.begin() + e,
+            refs_.begin() + r.begin, refs_.begin() + mid, refs_.begin() + r.end,
             [axis](const Ref& x, const Ref& y) { return x.centroid(axis) < y.centroid(axis); });
-      return {mid, bounds(b, mid), bounds(mid, e)};
+      return {range(r.begin, mid), range(mid, r.end)};
     }
-    const float scale = kBins / extent;
-    const float origin = lo[axis];
-    auto bin_of = [&](const Ref& r) {
-      const int k = static_cast<int>((r.centroid(axis) - origin) * scale);
-      return std::clamp(k, 0, kBins - 1);
+    const float scale = kBins / extent, origin = cb.lo[axis];
+    auto bin_of = [&](const Ref& x) {
+      return std::clamp(static_cast<int>((x.centroid(axis) - origin) * scale), 0, kBins - 1);
     };
-    Box box[kBins];
-    uint32_t count[kBins] = {};
-    for (int k = 0; k < kBins; ++k) box[k] = empty_box();
-    for (uint32_t i = b; i < e; ++i) {
-      const int k = bin_of(refs_[i]);
-      ++count[k];
-      grow(box[k], refs_[i].box);
+    struct Bin {
+      Box box = empty_box(), centroids = empty_box();
+      uint32_t count = 0;
+    };
+    Bin bins[kBins];
+    for (uint32_t i = r.begin; i < r.end; ++i) {
+      const Ref& x = refs_[i];
+      Bin& bin = bins[bin_of(x)];
+      ++bin.count;
+      grow(bin.box, x.box);
+      for (int k = 0; k < 3; ++k) {
+        const float c = x.centroid(k);
+        bin.centroids.lo[k] = std::min(bin.centroids.lo[k], c);
+        bin.centroids.hi[k] = std::max(bin.centroids.hi[k], c);
+      }
     }
-    // Right-side sweeps, then the cheapest plane between bins with triangles on both sides.
-    Box right[kBins];
-    uint32_t right_count[kBins];
-    right[kBins - 1] = box[kBins - 1], right_count[kBins - 1] = count[kBins - 1];
+    // Right-side sweep, then the cheapest plane between bins with refs on both sides.
+    Bin right[kBins];
+    right[kBins - 1] = bins[kBins - 1];
     for (int k = kBins - 2; k >= 0; --k) {
-      right[k] = right[k + 1], grow(right[k], box[k]);
-      right_count[k] = right_count[k + 1] + count[k];
+      right[k] = right[k + 1];
+      grow(right[k].box, bins[k].box), grow(right[k].centroids, bins[k].centroids);
+      right[k].count += bins[k].count;
     }
-    Box left = empty_box(), best_left{};
-    uint32_t left_count = 0;
+    Bin left, best_left;
     float best_cost = std::numeric_limits<float>::infinity();
     int best = -1;
     for (int k = 0; k + 1 < kBins; ++k) {
-      grow(left, box[k]);
-      left_count += count[k];
-      if (left_count == 0 || right_count[k + 1] == 0) continue;
-      const float cost = static_cast<float>(left_count) * half_area(left) +
-                         static_cast<float>(right_count[k + 1]) * half_area(right[k + 1]);
+      grow(left.box, bins[k].box), grow(left.centroids, bins[k].centroids);
+      left.count += bins[k].count;
+      if (left.count == 0 || right[k + 1].count == 0) continue;
+      const float cost = static_cast<float>(left.count) * half_area(left.box) +
+                         static_cast<float>(right[k + 1].count) * half_area(right[k + 1].box);
       if (cost < best_cost) best_cost = cost, best = k, best_left = left;
     }
     // The extreme centroids fall in the first and last bins, so some plane separates.
-    const auto it = std::partition(refs_.begin() + b, refs_.begin() + e,
-                                   [&](const Ref& r) { return bin_of(r) <= best; });
-    return {static_cast<uint32_t>(it - refs_.begin()), best_left, right[best + 1]};
+    std::partition(refs_.begin() + r.begin, refs_.begin() + r.end,
+                   [&](const Ref& x) { return bin_of(x) <= best; });
+    const uint32_t mid = r.begin + best_left.count;
+    return {Range{r.begin, mid, best_left.box, best_left.centroids},
+            Range{mid, r.end, right[best + 1].box, right[best + 1].centroids}};
   }
 
-  // Inner node over refs [b, e), the large subtrees two tasks at a time; returns its index.
-  // A subtree of at most kSerialGrain refs is built into a local array and copied in as one
-  // block, so that its nodes stay together in memory.
-  uint32_t build(uint32_t b, uint32_t e, int depth) {
-    if (e - b <= kSerialGrain) {
+  // Inner node over a range, the large subtrees two tasks at a time; returns its index. A subtree
+  // of at most kSerialGrain refs is built into a local array and copied in as one block, so that
+  // its nodes stay together in memory.
+  uint32_t build(const Range& r, int depth) {
+    if (r.end - r.begin <= kSerialGrain) {
       std::vector<Node> local;
-      local.reserve((e - b) / 2);
-      build_serial(local, b, e, depth);
+      local.reserve((r.end - r.begin) / 2);
+      build_serial(local, r, depth);
       const uint32_t base = count_.fetch_add(static_cast<uint32_t>(local.size()));
       for (size_t i = 0; i < local.size(); ++i) {
         Node node = local[i];
@@ -193,38 +227,32 @@ class Builder {
       return base;
     }
     const uint32_t index = count_.fetch_add(1);
-    const Split s = split(b, e, depth);
+    const auto [left, right] = split(r, depth);
     Node node{};
-    node.box[0] = s.left, node.box[1] = s.right;
-    tbb::parallel_invoke([&] { set_child(node, 0, b, s.mid, depth); },
-                         [&] { set_child(node, 1, s.mid, e, depth); });
+    tbb::parallel_invoke([&] { set_child(node, 0, left, depth, nullptr); },
+                         [&] { set_child(node, 1, right, depth, nullptr); });
     nodes_[index] = node;
     return index;
   }
-  void set_child(Node& node, int c, uint32_t b, uint32_t e, int depth) {
-    if (e - b <= kLeafSize) {
-      node.child[c] = kLeaf | b, node.count[c] = e - b;
-    } else {
-      node.child[c] = build(b, e, depth + 1), node.count[c] = 0;
-    }
-  }
-
-  uint32_t build_serial(std::vector<Node>& out, uint32_t b, uint32_t e, int depth) {
+  uint32_t build_serial(std::vector<Node>& out, const Range& r, int depth) {
     const uint32_t index = static_cast<uint32_t>(out.size());
     out.emplace_back();
-    const Split s = split(b, e, depth);
+    const auto [left, right] = split(r, depth);
     Node node{};
-    node.box[0] = s.left, node.box[1] = s.right;
-    const uint32_t range[3] = {b, s.mid, e};
-    for (int c = 0; c < 2; ++c) {
-      if (range[c + 1] - range[c] <= kLeafSize) {
-        node.child[c] = kLeaf | range[c], node.count[c] = range[c + 1] - range[c];
-      } else {
-        node.child[c] = build_serial(out, range[c], range[c + 1], depth + 1), node.count[c] = 0;
-      }
-    }
+    set_child(node, 0, left, depth, &out);
+    set_child(node, 1, right, depth, &out);
     out[index] = node;
     return index;
+  }
+  // Child c of a node: a leaf, or a subtree built in parallel (out == nullptr) or into `out`.
+  void set_child(Node& node, int c, const Range& r, int depth, std::vector<Node>* out) {
+    set_box(node, c, r.box);
+    if (r.end - r.begin <= kLeafSize) {
+      node.child[c] = kLeaf | r.begin, node.count[c] = r.end - r.begin;
+    } else {
+      node.child[c] = out ? build_serial(*out, r, depth + 1) : build(r, depth + 1);
+      node.count[c] = 0;
+    }
   }
 
   std::vector<Ref>& refs_;
@@ -288,15 +316,58 @@ Vec3d closest_on_sliver(const Vec3d& q, const Triangle& t) {
   return e[k];
 }
 
-double box_distance2(const Box& b, const Vec3d& q) {
-  double d2 = 0;
-  for (int k = 0; k < 3; ++k) {
-    const double x = q[k];
-    const double e = std::max(std::max(static_cast<double>(b.lo[k]) - x, x - b.hi[k]), 0.0);
-    d2 += e * e;
-  }
-  return d2;
+// Squared distances from q to both children's boxes, and from q to their centres (the order of a
+// tie), each axis over the pair at once (SSE2 where there is one: a third of the traversal).
+#if defined(__SSE2__)
+__m128d pair(const float* p) {
+  return _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
 }
+void child_distances2(const Node& n, const Vec3d& q, double d2[2]) {
+  const double x[3] = {q.x, q.y, q.z};
+  __m128d acc = _mm_setzero_pd();
+  for (int k = 0; k < 3; ++k) {
+    const __m128d xk = _mm_set1_pd(x[k]);
+    const __m128d e = _mm_max_pd(
+        _mm_max_pd(_mm_sub_pd(pair(n.lo[k]), xk), _mm_sub_pd(xk, pair(n.hi[k]))), _mm_setzero_pd());
+    acc = _mm_add_pd(acc, _mm_mul_pd(e, e));
+  }
+  _mm_storeu_pd(d2, acc);
+}
+#else
+void child_distances2(const Node& n, const Vec3d& q, double d2[2]) {
+  const double x[3] = {q.x, q.y, q.z};
+  double acc[2] = {0, 0};
+  for (int k = 0; k < 3; ++k)
+    for (int c = 0; c < 2; ++c) {
+      const double lo = n.lo[k][c], hi = n.hi[k][c];
+      const double e = std::max(std::max(lo - x[k], x[k] - hi), 0.0);
+      acc[c] += e * e;
+    }
+  d2[0] = acc[0], d2[1] = acc[1];
+}
+#endif
+#if defined(__SSE2__)
+void center_distances2(const Node& n, const Vec3d& q, double d2[2]) {
+  const double x[3] = {q.x, q.y, q.z};
+  __m128d acc = _mm_setzero_pd();
+  for (int k = 0; k < 3; ++k) {
+    const __m128d e = _mm_sub_pd(_mm_set1_pd(2 * x[k]), _mm_add_pd(pair(n.lo[k]), pair(n.hi[k])));
+    acc = _mm_add_pd(acc, _mm_mul_pd(e, e));
+  }
+  _mm_storeu_pd(d2, acc);
+}
+#else
+void center_distances2(const Node& n, const Vec3d& q, double d2[2]) {
+  const double x[3] = {q.x, q.y, q.z};
+  double acc[2] = {0, 0};
+  for (int k = 0; k < 3; ++k)
+    for (int c = 0; c < 2; ++c) {
+      const double e = 2 * x[k] - (static_cast<double>(n.lo[k][c]) + n.hi[k][c]);
+      acc[c] += e * e;
+    }
+  d2[0] = acc[0], d2[1] = acc[1];
+}
+#endif
 
 // The segment p + s d, s in [0, 1], against a box (slab test).
 struct Segment {
@@ -339,10 +410,10 @@ bool crosses_triangle(const Segment& s, const Triangle& t) {
 }  // namespace
 
 struct SurfaceIndex::Impl {
-  std::vector<Node> nodes;          // root at 0
-  std::vector<Triangle> triangles;  // positive-area triangles in leaf order
-  std::vector<uint32_t> face;       // their mesh face, | kSliver for flat slivers
-  std::vector<uint32_t> slot;       // per mesh face: its position in `triangles`, or kNone
+  Array<Node> nodes;           // root at 0
+  Array<Triangle> triangles;   // positive-area triangles in leaf order
+  Array<uint32_t> face;        // their mesh face, | kSliver for flat slivers
+  std::vector<uint32_t> slot;  // per mesh face: its position in `triangles`, or kNone
 
   Vec3d point_on(uint32_t s, const Vec3d& q) const {
     return face[s] & kSliver ? closest_on_sliver(q, triangles[s])
@@ -373,8 +444,17 @@ struct SurfaceIndex::Impl {
         for (uint32_t s = first; s < first + cur.count; ++s) consider(s);
       } else {
         const Node& node = nodes[cur.child];
-        const double d0 = box_distance2(node.box[0], q), d1 = box_distance2(node.box[1], q);
-        const int near = d1 < d0 ? 1 : 0;
+        double d[2];
+        child_distances2(node, q, d);
+        const double d0 = d[0], d1 = d[1];
+        // Both boxes usually contain a query near the surface: then the one whose centre is
+        // nearer, which more often holds the answer (an early tight bound prunes the rest).
+        int near = d1 < d0;
+        if (d1 == d0) {
+          double c[2];
+          center_distances2(node, q, c);
+          near = c[1] < c[0];
+        }
         const double dn = near ? d1 : d0, df = near ? d0 : d1;
         if (dn <= best) {
           if (df <= best) stack[top++] = {node.child[1 - near], node.count[1 - near], df};
@@ -420,14 +500,12 @@ Result<SurfaceIndex> SurfaceIndex::build(const TriMesh& mesh, const char* name) 
   }
   const size_t n = refs.size();
   // A binary tree over n leaves of at least one triangle has at most n - 1 inner nodes; the
-  // array is not value-initialised, so only the nodes written touch memory.
-  std::unique_ptr<Node[]> nodes(new Node[std::max<size_t>(n, 2)]);
-  Builder builder(refs, nodes.get());
+  // array is not initialised, so only the nodes written touch memory.
+  impl->nodes = uninitialized<Node>(std::max<size_t>(n, 2));
+  Builder builder(refs, impl->nodes.get());
   builder.build_root();
-  impl->nodes.assign(nodes.get(), nodes.get() + builder.node_count());
-  nodes.reset();
-  impl->triangles.resize(n);
-  impl->face.resize(n);
+  impl->triangles = uninitialized<Triangle>(n);
+  impl->face = uninitialized<uint32_t>(n);
   impl->slot.assign(faces, kNone);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const auto& range) {
     for (size_t i = range.begin(); i < range.end(); ++i) {
@@ -480,7 +558,7 @@ size_t SurfaceIndex::crossed_faces(const Vec3d& from, const Vec3d& to, uint32_t*
       }
     } else {
       const Node& node = m.nodes[child];
-      const bool hit0 = crosses_box(node.box[0], s), hit1 = crosses_box(node.box[1], s);
+      const bool hit0 = crosses_box(box_of(node, 0), s), hit1 = crosses_box(box_of(node, 1), s);
       if (hit0 || hit1) {
         const int c = hit0 ? 0 : 1;
         if (hit0 && hit1) stack[top][0] = node.child[1], stack[top++][1] = node.count[1];
