@@ -55,6 +55,7 @@ target_link_libraries(srwave_mesh PUBLIC fmt::fmt)
 # Quality metrics (surface distance, MSDM2): only meshes below them.
 add_library(srwave_metrics
   src/metrics/surface_index.cpp
+  src/metrics/bvh_build.cpp
   src/metrics/surface_distance.cpp
   src/metrics/curvature.cpp
   src/metrics/msdm2.cpp)
