@@ -233,6 +233,15 @@ TEST(SurfaceIndex, CrossedFacesMatchBruteForce) {
   }
 }
 
+TEST(SurfaceIndex, QueriesFarBeyondTheSquaresRangeStillHit) {
+  auto index = SurfaceIndex::build(shapes::sphere(2));
+  ASSERT_TRUE(index.ok());
+  const SurfaceIndex::Hit hit = index->closest({1e300, 0, 0});
+  EXPECT_LT(hit.face, 320u);
+  const SurfaceIndex::Hit nan = index->closest({std::nan(""), 0, 0});
+  EXPECT_LT(nan.face, 320u);
+}
+
 TEST(SurfaceIndex, LargeMeshAgainstBruteForceSample) {
   // A tree of many levels (the parallel build): a few hundred queries against brute force.
   const TriMesh m = shapes::torus(400, 200);

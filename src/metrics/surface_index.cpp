@@ -183,7 +183,10 @@ struct SurfaceIndex::Impl : Bvh {
     auto consider = [&](uint32_t s) {
       const double d = squared_norm(q - point_on(s, q));
       const uint32_t f = face[s] & ~kSliver;
-      if (d < best || (d == best && f < best_face)) best = d, best_slot = s, best_face = f;
+      // (The first triangle is taken whatever its distance: a query so far away that the squares
+      // overflow, or a NaN one, still gets a hit.)
+      if (d < best || (d == best && f < best_face) || best_slot == kNone)
+        best = d, best_slot = s, best_face = f;
     };
     if (start != kNone) consider(start);
     struct Entry {
