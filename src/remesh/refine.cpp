@@ -454,8 +454,11 @@ Refined refine(const RefineInput& in) {
             if (!flip[f] && !(min_angle(x[t[0]], x[t[1]], x[t[2]]) < min_angle_rad &&
                               min_angle(x[pt[0]], x[pt[1]], x[pt[2]]) >= min_angle_rad))
               continue;
+            // A midpoint whose parent edge an untangling round moved since is one no longer.
             for (uint32_t v : t)
-              if (v >= s.first && s.placement[v - s.first] != kMidpoint) to_mid.push_back(v);
+              if (v >= s.first && (s.placement[v - s.first] != kMidpoint ||
+                                   !(x[v] == 0.5 * (x[h.parent(v)[0]] + x[h.parent(v)[1]]))))
+                to_mid.push_back(v);
           }
           if (to_mid.empty()) break;
           std::sort(to_mid.begin(), to_mid.end());
@@ -545,6 +548,12 @@ Refined refine(const RefineInput& in) {
           break;
         }
       }
+      // What the midpoints leave (children of a parent across a sharp bend, tilted against the
+      // input there): one more untangling, whose candidates include each vertex's own projection
+      // onto the input.
+      if (std::find(flip.begin(), flip.end(), 1) != flip.end())
+        for (uint32_t v : untangler->run(faces, around, x, flip, 0, kUntangleRounds, min_angle_rad))
+          if (v >= s.first) s.placement[v - s.first] = kRelaxed;
       if (j == h.levels())
         out.finest_flipped = static_cast<size_t>(std::count(flip.begin(), flip.end(), 1));
     }

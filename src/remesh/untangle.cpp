@@ -275,17 +275,22 @@ bool Untangler::try_move(uint32_t v, const std::vector<Tri>& faces, const Vertex
     lines.push_back({sx, 0, radius});
     lines.push_back({0, sx, radius});
   }
-  double px, py, t;
-  if (!kernel_centre(lines, &px, &py, &t)) return false;
-  if (!(t > t_now)) return false;
   // Candidates: the kernel centre pierced back onto the input, else itself (off the surface,
   // where the base misses a feature the piercing cannot reach), else its closest input point.
-  const Vec3d centre = o3 + px * e1 + py * e2;
-  Vec3d candidates[3];
+  // Then the vertex itself pierced onto the input and its closest input point: a parent-edge
+  // midpoint off a sharp bend (armadillo's claws at level 5) has children tilted against the
+  // input that the kernel centre, in a plane across the bend, does not untilt.
+  Vec3d candidates[5];
   int count = 0;
-  if (Vec3d on_surface; pierce(centre, n, radius, &on_surface)) candidates[count++] = on_surface;
-  candidates[count++] = centre;
-  candidates[count++] = index_.closest(centre).point;
+  if (double px, py, t; kernel_centre(lines, &px, &py, &t) && t > t_now) {
+    const Vec3d centre = o3 + px * e1 + py * e2;
+    if (Vec3d on_surface; pierce(centre, n, radius, &on_surface)) candidates[count++] = on_surface;
+    candidates[count++] = centre;
+    candidates[count++] = index_.closest(centre).point;
+  }
+  if (Vec3d on_surface; pierce(o3, n, radius, &on_surface) && !(on_surface == o3))
+    candidates[count++] = on_surface;
+  if (const Vec3d q = index_.closest(o3).point; !(q == o3)) candidates[count++] = q;
 
   // Keep the best candidate only if the star does not get worse.
   auto star = [&](int* flipped, double* worst) {
