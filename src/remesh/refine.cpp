@@ -47,6 +47,8 @@ constexpr int kUntangleRounds = 16;
 // Levels placed and repaired with the parameterisation's points (the finer ones as without it):
 // armadillo --levels 5 left 131-326 faces flipped with it on levels 4-5, 9 without.
 constexpr int kMapLevels = 3;
+// Cosine to the input below which a face counts as marginal above the finest level.
+constexpr double kMargin = 0.25;
 
 bool is_bad(const Tri& t, const Tri& pt, const std::vector<Vec3d>& x, double min_angle_rad) {
   const Vec3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
@@ -554,6 +556,25 @@ Refined refine(const RefineInput& in) {
       if (std::find(flip.begin(), flip.end(), 1) != flip.end())
         for (uint32_t v : untangler->run(faces, around, x, flip, 0, kUntangleRounds, min_angle_rad))
           if (v >= s.first) s.placement[v - s.first] = kRelaxed;
+      // Faces nearly perpendicular to the input pass the check, but their children, tilted a
+      // little more, may not (armadillo --levels 5 at a 619 base: cosines to the input 0.11 at
+      // level 3, 0.03 at level 4, -0.11 at level 5). Above the finest level the untangling also
+      // straightens faces within acos(kMargin) of perpendicular, never at the cost of a flip.
+      if (j < h.levels()) {
+        untangler->set_margin(kMargin);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, faces.size(), 4096),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                            for (size_t f = r.begin(); f < r.end(); ++f) {
+                              const Tri& t = faces[f];
+                              flip[f] = untangler->classify(x[t[0]], x[t[1]], x[t[2]]);
+                            }
+                          });
+        for (uint32_t v :
+             untangler->run(faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad))
+          if (v >= s.first) s.placement[v - s.first] = kRelaxed;
+        untangler->set_margin(0);
+        for (uint8_t& fl : flip) fl = fl == 1;
+      }
       if (j == h.levels())
         out.finest_flipped = static_cast<size_t>(std::count(flip.begin(), flip.end(), 1));
     }

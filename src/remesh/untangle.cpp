@@ -181,9 +181,9 @@ std::vector<uint32_t> Untangler::relax_clusters(const std::vector<Tri>& faces,
     uint32_t c = kNoIndex;
     for (uint32_t v : t)
       if (movable[v]) c = find(v);
-    after[f] = flipped_against_input(x[t[0]], x[t[1]], x[t[2]], input_, index_);
-    flipped_before[c] += flip[f];
-    flipped_after[c] += after[f];
+    after[f] = classify(x[t[0]], x[t[1]], x[t[2]]);
+    flipped_before[c] += score(flip[f]);
+    flipped_after[c] += score(after[f]);
     const Vec3d &a = start[t[0]], &b = start[t[1]], &cc = start[t[2]];
     worst_before[c] = std::min(worst_before[c], min_angle(a, b, cc));
     worst_after[c] = std::min(worst_after[c], min_angle(x[t[0]], x[t[1]], x[t[2]]));
@@ -288,22 +288,24 @@ bool Untangler::try_move(uint32_t v, const std::vector<Tri>& faces, const Vertex
     candidates[count++] = centre;
     candidates[count++] = index_.closest(centre).point;
   }
+  const int kernel_count = count;
   if (Vec3d on_surface; pierce(o3, n, radius, &on_surface) && !(on_surface == o3))
     candidates[count++] = on_surface;
   if (const Vec3d q = index_.closest(o3).point; !(q == o3)) candidates[count++] = q;
 
-  // Keep the best candidate only if the star does not get worse.
+  // Keep the best candidate only if the star does not get worse (the kernel centres, which
+  // raise the margin t) or gets better (the vertex's own projections).
   auto star = [&](int* flipped, double* worst) {
     *flipped = 0;
     *worst = std::numbers::pi;
     for (uint32_t o = begin; o < end; ++o) {
       const Tri& f = faces[around.face[o]];
-      *flipped += flipped_against_input(x[f[0]], x[f[1]], x[f[2]], input_, index_);
+      *flipped += score(classify(x[f[0]], x[f[1]], x[f[2]]));
       *worst = std::min(*worst, min_angle(x[f[0]], x[f[1]], x[f[2]]));
     }
   };
   int flipped_before = 0;
-  for (uint32_t o = begin; o < end; ++o) flipped_before += flip[around.face[o]];
+  for (uint32_t o = begin; o < end; ++o) flipped_before += score(flip[around.face[o]]);
   double worst_before = std::numbers::pi;
   for (uint32_t o = begin; o < end; ++o) {
     const Tri& f = faces[around.face[o]];
@@ -315,7 +317,9 @@ bool Untangler::try_move(uint32_t v, const std::vector<Tri>& faces, const Vertex
     int flipped;
     double worst;
     star(&flipped, &worst);
-    if (flipped < best_flipped && worst >= std::min(worst_before, min_angle_rad))
+    const int limit = c < kernel_count ? flipped_before : flipped_before - 1;
+    if (flipped <= limit && flipped < best_flipped &&
+        worst >= std::min(worst_before, min_angle_rad))
       best = c, best_flipped = flipped;
     if (best_flipped == 0) break;
   }
@@ -326,9 +330,16 @@ bool Untangler::try_move(uint32_t v, const std::vector<Tri>& faces, const Vertex
   x[v] = candidates[best];
   for (uint32_t o = begin; o < end; ++o) {
     const Tri& f = faces[around.face[o]];
-    flip[around.face[o]] = flipped_against_input(x[f[0]], x[f[1]], x[f[2]], input_, index_);
+    flip[around.face[o]] = classify(x[f[0]], x[f[1]], x[f[2]]);
   }
   return true;
+}
+
+uint8_t Untangler::classify(const Vec3d& a, const Vec3d& b, const Vec3d& c) const {
+  const Vec3d n = cross(b - a, c - a);
+  const double d = dot(n, normal_[index_.closest((1.0 / 3) * (a + b + c)).face]);
+  if (d < 0) return 1;
+  return margin_ > 0 && d < margin_ * norm(n) ? 2 : 0;
 }
 
 bool Untangler::pierce(const Vec3d& p, const Vec3d& n, double reach, Vec3d* out) const {

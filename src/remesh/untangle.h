@@ -35,6 +35,13 @@ class Untangler {
  public:
   Untangler(const TriMesh& input, const SurfaceIndex& index);
 
+  // With a margin m > 0, faces whose normal is within 90 degrees of the input's but more than
+  // acos(m) from it count as marginal (flag 2 in `flip`; 1: against the input, 0: fine): moves
+  // then also lower the number of those, never at the cost of a face against the input.
+  void set_margin(double m) { margin_ = m; }
+  // The flag of triangle (a, b, c): the report's check (flipped_against_input), and the margin.
+  uint8_t classify(const Vec3d& a, const Vec3d& b, const Vec3d& c) const;
+
   // Returns the vertices moved (sorted, unique). Vertices below `first_movable` stay unless
   // `all` is set.
   std::vector<uint32_t> run(const std::vector<Tri>& faces, const VertexFaces& around,
@@ -63,9 +70,13 @@ class Untangler {
   // The piercing of the line p + s n (|s| <= reach) nearest to p on an input face facing along n.
   bool pierce(const Vec3d& p, const Vec3d& n, double reach, Vec3d* out) const;
 
+  // Orders a star's flags: one face against the input outweighs any number of marginal ones.
+  static int score(uint8_t flag) { return flag == 1 ? 64 : flag; }
+
   const TriMesh& input_;
   const SurfaceIndex& index_;
   std::vector<Vec3d> normal_;
+  double margin_ = 0;
 };
 
 }  // namespace srwave::remesh_detail
