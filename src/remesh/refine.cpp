@@ -559,8 +559,11 @@ Refined refine(const RefineInput& in) {
       // Faces nearly perpendicular to the input pass the check, but their children, tilted a
       // little more, may not (armadillo --levels 5 at a 619 base: cosines to the input 0.11 at
       // level 3, 0.03 at level 4, -0.11 at level 5). Above the finest level the untangling also
-      // straightens faces within acos(kMargin) of perpendicular, never at the cost of a flip.
-      if (j < h.levels()) {
+      // straightens faces within acos(kMargin) of perpendicular, never at the cost of a flip;
+      // only with more than one level past kMapLevels, where the tilts add up: with fewer, it
+      // costs features and gains nothing (lion-head at a 424 base: 0 -> 1 flipped face, fandisk
+      // at 1618: quick PSNR 78.1 -> 77.5 dB).
+      if (h.levels() > kMapLevels + 1 && j < h.levels()) {
         untangler->set_margin(kMargin);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, faces.size(), 4096),
                           [&](const tbb::blocked_range<size_t>& r) {
