@@ -288,13 +288,11 @@ bool Untangler::try_move(uint32_t v, const std::vector<Tri>& faces, const Vertex
     candidates[count++] = centre;
     candidates[count++] = index_.closest(centre).point;
   }
-  const int kernel_count = count;
   if (Vec3d on_surface; pierce(o3, n, radius, &on_surface) && !(on_surface == o3))
     candidates[count++] = on_surface;
   if (const Vec3d q = index_.closest(o3).point; !(q == o3)) candidates[count++] = q;
 
-  // Keep the best candidate only if the star does not get worse (the kernel centres, which
-  // raise the margin t) or gets better (the vertex's own projections).
+  // Keep the best candidate only if the star does not get worse.
   auto star = [&](int* flipped, double* worst) {
     *flipped = 0;
     *worst = std::numbers::pi;
@@ -317,9 +315,7 @@ bool Untangler::try_move(uint32_t v, const std::vector<Tri>& faces, const Vertex
     int flipped;
     double worst;
     star(&flipped, &worst);
-    const int limit = c < kernel_count ? flipped_before : flipped_before - 1;
-    if (flipped <= limit && flipped < best_flipped &&
-        worst >= std::min(worst_before, min_angle_rad))
+    if (flipped < best_flipped && worst >= std::min(worst_before, min_angle_rad))
       best = c, best_flipped = flipped;
     if (best_flipped == 0) break;
   }
