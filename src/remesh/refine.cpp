@@ -50,13 +50,21 @@ constexpr int kMapLevels = 3;
 // Cosine to the input below which a face counts as marginal above the finest level.
 constexpr double kMargin = 0.25;
 
+// A child whose smallest angle drops below 1 degree where its parent's is above, or below
+// half its parent's where that is below 1 degree (armadillo --levels 5: a 0.03-degree child of
+// a 0.57-degree face). Midpoint children have their parent's angles, so the repair converges.
+bool is_sliver(double child_angle, double parent_angle, double min_angle_rad) {
+  return child_angle < std::min(min_angle_rad, 0.5 * parent_angle) ||
+         (child_angle < min_angle_rad && parent_angle >= min_angle_rad);
+}
+
 bool is_bad(const Tri& t, const Tri& pt, const std::vector<Vec3d>& x, double min_angle_rad) {
   const Vec3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
   const Vec3d &ra = x[pt[0]], &rb = x[pt[1]], &rc = x[pt[2]];
   const Vec3d n = cross(b - a, c - a), m = cross(rb - ra, rc - ra);
   if (!(squared_norm(m) > 0)) return false;  // nothing to compare against
   return dot(n, m) <= 1e-3 * norm(n) * norm(m) ||
-         (min_angle(a, b, c) < min_angle_rad && min_angle(ra, rb, rc) >= min_angle_rad);
+         is_sliver(min_angle(a, b, c), min_angle(ra, rb, rc), min_angle_rad);
 }
 
 std::vector<uint32_t> bad_faces(const std::vector<Tri>& faces, const std::vector<Tri>& parents,
@@ -413,8 +421,9 @@ Refined refine(const RefineInput& in) {
                           for (size_t f = r.begin(); f < r.end(); ++f) {
                             const Tri& t = faces[f];
                             const Tri& pt = parents[f / 4];
-                            sliver[f] = min_angle(x[t[0]], x[t[1]], x[t[2]]) < min_angle_rad &&
-                                        min_angle(x[pt[0]], x[pt[1]], x[pt[2]]) >= min_angle_rad;
+                            sliver[f] =
+                                is_sliver(min_angle(x[t[0]], x[t[1]], x[t[2]]),
+                                          min_angle(x[pt[0]], x[pt[1]], x[pt[2]]), min_angle_rad);
                           }
                         });
       bool any = false;
@@ -453,8 +462,8 @@ Refined refine(const RefineInput& in) {
           for (uint32_t f = 0; f < faces.size(); ++f) {
             const Tri& t = faces[f];
             const Tri& pt = parents[f / 4];
-            if (!flip[f] && !(min_angle(x[t[0]], x[t[1]], x[t[2]]) < min_angle_rad &&
-                              min_angle(x[pt[0]], x[pt[1]], x[pt[2]]) >= min_angle_rad))
+            if (!flip[f] && !is_sliver(min_angle(x[t[0]], x[t[1]], x[t[2]]),
+                                       min_angle(x[pt[0]], x[pt[1]], x[pt[2]]), min_angle_rad))
               continue;
             // A midpoint whose parent edge an untangling round moved since is one no longer.
             for (uint32_t v : t)
