@@ -243,13 +243,15 @@ TEST(Remesh, LionHeadSampleHasNoFlippedFacesAtAFewHundredBaseVertices) {
 
 TEST(Remesh, CamelSampleKeepsItsThinParts) {
   // Tail and ears: the bound on the base's collapses keeps them (a 416-vertex base without it
-  // was 3.4 % of the diagonal from the tail tip, 54.7 dB; docs/remesh.md).
+  // was 3.4 % of the diagonal from the tail tip, 54.7 dB; docs/remesh.md). Its 416-vertex base
+  // refines without flipped faces since the untangling tries each vertex's own projection
+  // (before: 1200); the acceptance check's 78 dB is then the floor.
   auto m = read_mesh(testing::sample_mesh("camel.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
   const RemeshResult r =
-      remesh_and_check(*m, {.min_psnr = 80, .min_normal_share = 0.94, .max_flipped = 0});
+      remesh_and_check(*m, {.min_psnr = 78, .min_normal_share = 0.94, .max_flipped = 0});
   EXPECT_LE(r.report.base_error, 0.01);
-  EXPECT_LE(r.report.base_vertices, 1300u);
+  EXPECT_LE(r.report.base_vertices, 700u);
 }
 
 TEST(RemeshCli, WritesAnSrMeshAndReportsJson) {
