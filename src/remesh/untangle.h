@@ -28,9 +28,10 @@ struct VertexFaces {
 // Moves vertices of faces that point against the input (the report's check) to the kernel centre
 // of their star in the input's tangent plane, then back onto the input by a piercing along the
 // input normal (nearest hit on a face facing the same way: never the other sheet of a thin part,
-// which a closest-point projection can jump to). A move is kept when it lowers the star's flipped
-// count, or keeps it and raises the star's margin t, and creates no sliver; Gauss-Seidel in vertex
-// order, so the result is deterministic. `flip` (per face, valid on entry) is kept up to date.
+// which a closest-point projection can jump to); the kernel centre only where it raises the
+// star's margin t, then the vertex's own piercing and closest input point. A move is kept when it
+// does not raise the star's flipped count and creates no sliver; Gauss-Seidel in vertex order, so
+// the result is deterministic. `flip` (per face, valid on entry) is kept up to date.
 class Untangler {
  public:
   Untangler(const TriMesh& input, const SurfaceIndex& index);
