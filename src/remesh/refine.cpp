@@ -47,6 +47,16 @@ constexpr int kUntangleRounds = 16;
 // Levels placed and repaired with the parameterisation's points (the finer ones as without it):
 // armadillo --levels 5 left 131-326 faces flipped with it on levels 4-5, 9 without.
 constexpr int kMapLevels = 3;
+// Cosine to the input below which a face counts as marginal above the finest level.
+constexpr double kMargin = 0.25;
+
+// A child whose smallest angle drops below 1 degree where its parent's is above, or below
+// half its parent's where that is below 1 degree (armadillo --levels 5: a 0.03-degree child of
+// a 0.57-degree face). Midpoint children have their parent's angles, so the repair converges.
+bool is_sliver(double child_angle, double parent_angle, double min_angle_rad) {
+  return child_angle < std::min(min_angle_rad, 0.5 * parent_angle) ||
+         (child_angle < min_angle_rad && parent_angle >= min_angle_rad);
+}
 
 bool is_bad(const Tri& t, const Tri& pt, const std::vector<Vec3d>& x, double min_angle_rad) {
   const Vec3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
@@ -54,7 +64,7 @@ bool is_bad(const Tri& t, const Tri& pt, const std::vector<Vec3d>& x, double min
   const Vec3d n = cross(b - a, c - a), m = cross(rb - ra, rc - ra);
   if (!(squared_norm(m) > 0)) return false;  // nothing to compare against
   return dot(n, m) <= 1e-3 * norm(n) * norm(m) ||
-         (min_angle(a, b, c) < min_angle_rad && min_angle(ra, rb, rc) >= min_angle_rad);
+         is_sliver(min_angle(a, b, c), min_angle(ra, rb, rc), min_angle_rad);
 }
 
 std::vector<uint32_t> bad_faces(const std::vector<Tri>& faces, const std::vector<Tri>& parents,
@@ -411,8 +421,9 @@ Refined refine(const RefineInput& in) {
                           for (size_t f = r.begin(); f < r.end(); ++f) {
                             const Tri& t = faces[f];
                             const Tri& pt = parents[f / 4];
-                            sliver[f] = min_angle(x[t[0]], x[t[1]], x[t[2]]) < min_angle_rad &&
-                                        min_angle(x[pt[0]], x[pt[1]], x[pt[2]]) >= min_angle_rad;
+                            sliver[f] =
+                                is_sliver(min_angle(x[t[0]], x[t[1]], x[t[2]]),
+                                          min_angle(x[pt[0]], x[pt[1]], x[pt[2]]), min_angle_rad);
                           }
                         });
       bool any = false;
@@ -451,11 +462,14 @@ Refined refine(const RefineInput& in) {
           for (uint32_t f = 0; f < faces.size(); ++f) {
             const Tri& t = faces[f];
             const Tri& pt = parents[f / 4];
-            if (!flip[f] && !(min_angle(x[t[0]], x[t[1]], x[t[2]]) < min_angle_rad &&
-                              min_angle(x[pt[0]], x[pt[1]], x[pt[2]]) >= min_angle_rad))
+            if (!flip[f] && !is_sliver(min_angle(x[t[0]], x[t[1]], x[t[2]]),
+                                       min_angle(x[pt[0]], x[pt[1]], x[pt[2]]), min_angle_rad))
               continue;
+            // A midpoint whose parent edge an untangling round moved since is one no longer.
             for (uint32_t v : t)
-              if (v >= s.first && s.placement[v - s.first] != kMidpoint) to_mid.push_back(v);
+              if (v >= s.first && (s.placement[v - s.first] != kMidpoint ||
+                                   !(x[v] == 0.5 * (x[h.parent(v)[0]] + x[h.parent(v)[1]]))))
+                to_mid.push_back(v);
           }
           if (to_mid.empty()) break;
           std::sort(to_mid.begin(), to_mid.end());
@@ -544,6 +558,34 @@ Refined refine(const RefineInput& in) {
           s.placement = placement_before;
           break;
         }
+      }
+      // What the midpoints leave (children of a parent across a sharp bend, tilted against the
+      // input there): one more untangling, whose candidates include each vertex's own projection
+      // onto the input.
+      if (std::find(flip.begin(), flip.end(), 1) != flip.end())
+        for (uint32_t v : untangler->run(faces, around, x, flip, 0, kUntangleRounds, min_angle_rad))
+          if (v >= s.first) s.placement[v - s.first] = kRelaxed;
+      // Faces nearly perpendicular to the input pass the check, but their children, tilted a
+      // little more, may not (armadillo --levels 5 at a 619 base: cosines to the input 0.11 at
+      // level 3, 0.03 at level 4, -0.11 at level 5). Above the finest level the untangling also
+      // straightens faces within acos(kMargin) of perpendicular, never at the cost of a flip;
+      // only with more than one level past kMapLevels, where the tilts add up: with fewer, it
+      // costs features and gains nothing (lion-head at a 424 base: 0 -> 1 flipped face, fandisk
+      // at 1618: quick PSNR 78.1 -> 77.5 dB).
+      if (h.levels() > kMapLevels + 1 && j < h.levels()) {
+        untangler->set_margin(kMargin);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, faces.size(), 4096),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                            for (size_t f = r.begin(); f < r.end(); ++f) {
+                              const Tri& t = faces[f];
+                              flip[f] = untangler->classify(x[t[0]], x[t[1]], x[t[2]]);
+                            }
+                          });
+        for (uint32_t v :
+             untangler->run(faces, around, x, flip, s.first, kUntangleRounds, min_angle_rad))
+          if (v >= s.first) s.placement[v - s.first] = kRelaxed;
+        untangler->set_margin(0);
+        for (uint8_t& fl : flip) fl = fl == 1;
       }
       if (j == h.levels())
         out.finest_flipped = static_cast<size_t>(std::count(flip.begin(), flip.end(), 1));
