@@ -330,7 +330,11 @@ Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
                        CGAL::parameters::get_cost(SMS::LindstromTurk_cost<SurfaceMesh>())
                            .get_placement(placement)
                            .visitor(visitor));
-    bases.push_back(snapshot(sm, map, input, flip_edges));
+    // The error bound may stop the simplification above several targets: one snapshot.
+    if (!bases.empty() && bases.back().mesh.positions.size() == vertices)
+      bases.push_back(bases.back());
+    else
+      bases.push_back(snapshot(sm, map, input, flip_edges));
   }
   return bases;
 }

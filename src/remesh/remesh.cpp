@@ -342,6 +342,18 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
       targets.insert(targets.begin(), m);
     }
     if (targets.front() < cap && cap <= k * 32) targets.insert(targets.begin(), cap);
+    if (opt.levels) {
+      // Explicit levels: the candidates below stop at the first base whose SR mesh exceeds
+      // kMaxDensity times the input; a base has at least its target's vertices, and its SR mesh
+      // about 4^levels times that, so larger targets need no simplification snapshot.
+      const double factor = std::exp2(2.0 * opt.levels);
+      size_t keep = 0;  // targets kept from the smallest up
+      while (keep < targets.size() &&
+             targets[targets.size() - 1 - keep] * factor <= kMaxDensity * double(nv))
+        ++keep;
+      keep = std::min(keep + 1, targets.size());  // and the first one above (estimates)
+      targets.erase(targets.begin(), targets.end() - static_cast<std::ptrdiff_t>(keep));
+    }
   }
   const double bound = opt.base_max_error >= 0 ? opt.base_max_error
                        : opt.base_vertices     ? 0
