@@ -7,6 +7,7 @@
 
 #include "codec/arithmetic_coder.h"
 #include "codec/bitplane_coder.h"
+#include "codec/patch_streams.h"
 #include "sr_test_util.h"
 #include "srwave/codec.h"
 #include "srwave/shapes.h"
@@ -352,6 +353,31 @@ TEST(BitplaneCoder, EmptyStream) {
   auto dec = decode_coefficients(tree, enc->bytes, {.step = 1});
   ASSERT_TRUE(dec.ok());
   EXPECT_TRUE(dec->complete);
+}
+
+// The layouts stream_layouts records are what make_layout computes from the streams' trees.
+TEST(StreamLayouts, LayoutsAreThoseOfTheTrees) {
+  const testing::SrMesh sr = testing::subdivide(shapes::icosahedron(), 4, Predictor::kLazy);
+  std::vector<uint32_t> labels(sr.hierarchy.face_count[1]);
+  for (uint32_t f = 0; f < labels.size(); ++f) labels[f] = f % 3;
+  for (BorderRule rule : {BorderRule::kNoPB, BorderRule::kPB, BorderRule::kPBSym}) {
+    auto t = build_patch_transform(sr.hierarchy, 1, labels, rule);
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    const auto layouts = codec::stream_layouts(sr.hierarchy, *t);
+    ASSERT_GE(layouts.size(), 3u);
+    for (const codec::StreamLayout& l : layouts) {
+      auto made = codec::make_layout(l.tree);
+      ASSERT_TRUE(made.ok()) << made.error().message;
+      EXPECT_EQ(l.layout.max_level, made->max_level);
+      EXPECT_EQ(l.layout.present, made->present);
+      ASSERT_EQ(l.layout.runs.size(), made->runs.size());
+      for (size_t r = 0; r < made->runs.size(); ++r) {
+        EXPECT_EQ(l.layout.runs[r].begin, made->runs[r].begin);
+        EXPECT_EQ(l.layout.runs[r].end, made->runs[r].end);
+        EXPECT_EQ(l.layout.runs[r].level, made->runs[r].level);
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "hierarchy/fresh_array.h"
@@ -70,22 +71,27 @@ struct EncoderIo {
   double rounding = 0;
   double reduction = 0;
 
-  bool code(BitModel& m, uint32_t idx, int plane) {
+  // The encoder never stops: checked and unchecked calls are the same.
+  template <class Tag>
+  bool code(BitModel& m, uint32_t idx, int plane, Tag) {
     const bool bit = (value[idx] >> plane) & 1;
     coder.encode(bit, m);
     return bit;
   }
-  bool code_any(BitModel& m, uint32_t entry, int plane) {
+  template <class Tag>
+  bool code_any(BitModel& m, uint32_t entry, int plane, Tag) {
     const uint32_t b = 3 * entry;
     const bool bit = ((value[b] | value[b + 1] | value[b + 2]) >> plane) & 1;
     coder.encode(bit, m);
     return bit;
   }
-  bool code_sign(BitModel& m, uint32_t idx) {
+  template <class Tag>
+  bool code_sign(BitModel& m, uint32_t idx, Tag) {
     const bool negative = component(idx) < 0;
     coder.encode(negative, m);
     return negative;
   }
+  static constexpr uint64_t unchecked_entries() { return UINT64_MAX; }
   static constexpr bool stopped() { return false; }
   double component(uint32_t idx) const { return coefficients[idx / 3][static_cast<int>(idx % 3)]; }
   double scaled(uint32_t idx) const { return std::abs(component(idx)) / step; }
@@ -124,7 +130,7 @@ struct DecoderIo {
         stop(c.stopped()) {}
   void sync() const { coder->set_state(range, value, pos); }
 
-  bool bit(BitModel& m) {
+  bool bit(BitModel& m, Checked) {
     if (pos + 2 <= size) [[likely]]
       return ArithmeticDecoder::decode_fast(range, value, pos, data, m);
     const NearEnd r = near_end(*coder, range, value, pos, m);
@@ -134,9 +140,26 @@ struct DecoderIo {
     stop = r.stopped;
     return r.bit;
   }
-  bool code(BitModel& m, uint32_t, int) { return bit(m); }
-  bool code_any(BitModel& m, uint32_t, int) { return bit(m); }
-  bool code_sign(BitModel& m, uint32_t) { return bit(m); }
+  bool bit(BitModel& m, Unchecked) {
+    return ArithmeticDecoder::decode_fast(range, value, pos, data, m);
+  }
+  template <class Tag>
+  bool code(BitModel& m, uint32_t, int, Tag tag) {
+    return bit(m, tag);
+  }
+  template <class Tag>
+  bool code_any(BitModel& m, uint32_t, int, Tag tag) {
+    return bit(m, tag);
+  }
+  template <class Tag>
+  bool code_sign(BitModel& m, uint32_t, Tag tag) {
+    return bit(m, tag);
+  }
+  // An entry takes at most 7 decisions (the entry's, then a significance and a sign decision
+  // per component) and a decision at most 2 bytes: entries whose bytes are all there, counted
+  // from here on, decode with decode_fast alone (pos + 2 <= size before each decision).
+  static constexpr uint64_t kEntryBytes = 7 * 2;
+  uint64_t unchecked_entries() const { return pos < size ? (size - pos) / kEntryBytes : 0; }
   bool stopped() const { return stop; }
   void significant(uint32_t, int) {}
   void refined(uint32_t, int, int32_t) {}
@@ -165,11 +188,17 @@ struct PassesDecoded {
   uint32_t stop = 0;  // component index of the cut
 };
 
+// `known`: the tree's layout when the caller has it (else make_layout, which checks the tree).
 Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const uint8_t> bytes,
-                                    const QuantizerOptions& quantizer, PlaneState& state) {
+                                    const QuantizerOptions& quantizer, PlaneState& state,
+                                    const Layout* known = nullptr) {
   SRWAVE_TRY(check_quantizer(quantizer));
-  auto layout = make_layout(tree);
-  if (!layout) return layout.error();
+  std::optional<Result<Layout>> made;
+  if (!known) {
+    made = make_layout(tree);
+    if (!*made) return made->error();
+  }
+  const Layout* const layout = known ? known : &made->value();
 
   PassesDecoded out;
   StreamStatus& st = out.status;
@@ -295,15 +324,19 @@ StreamEncoder::StreamEncoder(StreamEncoder&&) noexcept = default;
 StreamEncoder& StreamEncoder::operator=(StreamEncoder&&) noexcept = default;
 
 Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
-                            const QuantizerOptions& quantizer, std::span<uint32_t> magnitudes) {
+                            const QuantizerOptions& quantizer, std::span<uint32_t> magnitudes,
+                            const Layout* known) {
   SRWAVE_TRY(check_quantizer(quantizer));
-  auto layout = make_layout(tree);
-  if (!layout) return layout.error();
+  std::optional<Result<Layout>> made;
+  if (!known) {
+    made = make_layout(tree);
+    if (!*made) return made->error();
+  }
   if (coefficients.size() != tree.size())
     return make_error(ErrorCode::kInvalidArgument, "coefficient count differs from the tree");
   s_ = std::make_unique<State>();
   State& st = *s_;
-  st.layout = std::move(layout.value());
+  st.layout = known ? *known : std::move(made->value());
   st.tree = &tree;
 
   const size_t n = 3 * tree.size();
@@ -427,8 +460,8 @@ Result<StreamStatus> decode_coefficients_into(const CoefficientTree& tree,
                                               std::span<const uint8_t> bytes,
                                               const QuantizerOptions& quantizer,
                                               std::span<const uint32_t> slot, std::span<Vec3d> out,
-                                              PlaneState& state) {
-  auto d = decode_passes(tree, bytes, quantizer, state);
+                                              PlaneState& state, const Layout* layout) {
+  auto d = decode_passes(tree, bytes, quantizer, state, layout);
   if (!d) return d.error();
   const uint32_t* const target = slot.data();
   Vec3d* const values = out.data();

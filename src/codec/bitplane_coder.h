@@ -9,6 +9,7 @@
 #include <cstring>
 #include <memory>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "codec/arithmetic_coder.h"
@@ -43,24 +44,29 @@ struct Layout {
 };
 Result<Layout> make_layout(const CoefficientTree& tree);
 
+// Significance plane of a parent that does not exist: the guard bytes just before the arrays,
+// read at index parent + 1 (kNoParent + 1 wraps to 0), so a pass looks up a parent's state
+// without a branch on kNoParent. Above every real plane, distinct from kInsignificant.
+inline constexpr uint8_t kNoParentPlane = 0xFE;
+
 // What both sides know of every component (3 per entry), in one block of fresh memory.
 // Magnitudes and signs are read only where a component is significant, which writes them
 // first: reset() leaves them as they are.
 struct PlaneState {
   int32_t* magnitude = nullptr;  // bits known so far (< 2^30; the decoder's output in place)
-  uint8_t* significant_plane = nullptr;
+  uint8_t* significant_plane = nullptr;  // 3 guard bytes before it (kNoParentPlane)
   uint8_t* negative = nullptr;
   // Per entry: the plane at which its first component became significant (the highest of its
   // components' planes), kInsignificant before. One byte tells a pass what it needs of an
   // entry that has nothing significant, and of the parent's state for the entry decision.
-  uint8_t* entry_plane = nullptr;
+  uint8_t* entry_plane = nullptr;  // 1 guard byte before it (kNoParentPlane)
   size_t entries = 0;
 
   explicit PlaneState(size_t n = 0) { reset(n); }
   // Room for n entries without a new block (a decoder of many streams sizes it once).
   void reserve(size_t n) {
-    if (n <= capacity_) return;
-    block_ = srwave::detail::FreshArray<int32_t>((kEntryBytes * n + 3) / 4);
+    if (n <= capacity_ && block_.data()) return;  // (the guards need a block even for 0)
+    block_ = srwave::detail::FreshArray<int32_t>((kEntryBytes * n + kGuardBytes + 3) / 4);
     capacity_ = n;
   }
   // The state before any pass.
@@ -68,15 +74,18 @@ struct PlaneState {
     reserve(n);
     entries = n;
     magnitude = block_.data();
-    significant_plane = reinterpret_cast<uint8_t*>(magnitude + 3 * capacity_);
+    significant_plane = reinterpret_cast<uint8_t*>(magnitude + 3 * capacity_) + 3;
     negative = significant_plane + 3 * capacity_;
-    entry_plane = negative + 3 * capacity_;
+    entry_plane = negative + 3 * capacity_ + 1;
+    std::fill_n(significant_plane - 3, 3, kNoParentPlane);
+    entry_plane[-1] = kNoParentPlane;
     std::fill_n(significant_plane, 3 * n, kInsignificant);
     std::fill_n(entry_plane, n, kInsignificant);
   }
 
  private:
   static constexpr size_t kEntryBytes = 3 * sizeof(int32_t) + 3 + 3 + 1;
+  static constexpr size_t kGuardBytes = 3 + 1;
   srwave::detail::FreshArray<int32_t> block_;
   size_t capacity_ = 0;
 };
@@ -124,8 +133,16 @@ struct LocalIo {
   LocalIo& operator=(const LocalIo&) = delete;
 };
 
-// Significance pass of `plane`. Io provides code(model, index, plane), code_any(model, entry,
-// plane), code_sign(model, index), stopped() and significant(index, plane). Returns false with
+// Checked / unchecked decisions: a pass hands one of these tags to every Io call. Unchecked:
+// the bit source cannot stop there (the decoder has the bytes of every decision of the entries
+// it allowed, Io::unchecked_entries), so the pass neither asks stopped() nor the decoder tests
+// for the end of its data.
+using Checked = std::true_type;
+using Unchecked = std::false_type;
+
+// Significance pass of `plane`. Io provides code(model, index, plane, tag), code_any(model,
+// entry, plane, tag), code_sign(model, index, tag), stopped(), significant(index, plane) and
+// unchecked_entries() (how many entries from here on may be coded unchecked). Returns false with
 // `stop` = the component index where the bit source stopped.
 template <class Io>
 [[gnu::always_inline]] inline bool significance_pass(Io& source, const PassContext& x, int plane,
@@ -139,57 +156,63 @@ template <class Io>
   uint8_t* const entry_plane = x.state.entry_plane;
   int32_t* const magnitude = x.state.magnitude;
   const uint32_t* const parents = x.tree.parent.data();
+  // Indexed by parent + 1 (0 for kNoParent: the guards, kNoParentPlane).
+  const uint8_t* const parent_entry_plane = entry_plane - 1;
+  const uint8_t* const parent_sig = sig - 3;
+  const uint8_t* const parent_neg = neg - 3;
   Contexts& ctx = x.contexts;
   const int max_level = x.layout.max_level;
-  // parent_state() of every significance plane for this plane: a load instead of two compares.
+  // parent_state() of every significance plane for this plane: a load instead of two compares;
+  // state 0 for no parent.
   uint8_t parent_state_of[256];
   for (int sp = 0; sp < 256; ++sp)
     parent_state_of[sp] = static_cast<uint8_t>(parent_state(static_cast<uint8_t>(sp), plane));
+  parent_state_of[kNoParentPlane] = 0;
+  constexpr int kBuckets = kLevelBuckets * kPlaneBuckets;  // models per (state, ...) context
   for (const Run& run : x.layout.runs) {
     const int top = x.level_planes[run.level];
     if (plane >= top) continue;
     const int lb = std::min(max_level - run.level, kLevelBuckets - 1);
     const int pb = std::min(top - 1 - plane, kPlaneBuckets - 1);
     BitModel* const vertex_models = ctx.vertex + lb * kPlaneBuckets + pb;
-    for (uint32_t i = run.begin; i < run.end; ++i) {
+    BitModel* const significance_models = ctx.significance + lb * kPlaneBuckets + pb;
+    // Entry i; false when the bit source stopped.
+    auto entry = [&](auto checked, uint32_t i) -> bool {
+      constexpr bool kChecked = decltype(checked)::value;
       const uint32_t base = 3 * i;
-      const uint32_t parent = parents[i];
+      const uint32_t p = parents[i] + 1;
       uint8_t* sp = sig + base;
       int count = 0;
       bool implied = false;
       if (entry_plane[i] == kInsignificant) {
         // One decision for the usual case: the whole entry stays insignificant. Context: the
         // parent's state, the maximum over its components.
-        const int ps = parent == kNoParent ? 0 : parent_state_of[entry_plane[parent]];
-        BitModel& m = vertex_models[ps * kLevelBuckets * kPlaneBuckets];
-        const bool any = io.code_any(m, i, plane);
-        if (io.stopped()) return stop = base, false;
-        if (!any) continue;
+        BitModel& m = vertex_models[parent_state_of[parent_entry_plane[p]] * kBuckets];
+        const bool any = io.code_any(m, i, plane, checked);
+        if (kChecked && io.stopped()) return stop = base, false;
+        if (!any) return true;
         implied = true;  // some component becomes significant: the last one if no other did
       } else {
         count = (sp[0] != kInsignificant) + (sp[1] != kInsignificant) + (sp[2] != kInsignificant);
-        if (count == 3) continue;
+        if (count == 3) return true;
       }
       for (int c = 0; c < 3; ++c) {
         if (sp[c] != kInsignificant) continue;
-        const uint8_t parent_sp = parent == kNoParent ? kInsignificant : sig[3 * parent + c];
+        const uint8_t parent_sp = parent_sig[3 * p + c];
         bool bit = true;
         if (!(implied && c == 2 && count == 0)) {
-          const int ps = parent == kNoParent ? 0 : parent_state_of[parent_sp];
+          const int ps = parent_state_of[parent_sp];
           const int others = std::min(count, kOtherStates - 1);
           BitModel& m =
-              ctx.significance[(((c * kParentStates + ps) * kOtherStates + others) * kLevelBuckets +
-                                lb) *
-                                   kPlaneBuckets +
-                               pb];
-          bit = io.code(m, base + c, plane);
-          if (io.stopped()) return stop = base + c, false;
+              significance_models[((c * kParentStates + ps) * kOtherStates + others) * kBuckets];
+          bit = io.code(m, base + c, plane, checked);
+          if (kChecked && io.stopped()) return stop = base + c, false;
         }
         if (!bit) continue;
-        int sign_state = 0;
-        if (parent_sp != kInsignificant) sign_state = 1 + neg[3 * parent + c];
-        const bool negative = io.code_sign(ctx.sign[c * 3 + sign_state], base + c);
-        if (io.stopped()) return stop = base + c, false;
+        // Sign context: the parent's sign where the parent's component is significant.
+        const int sign_state = parent_sp < kNoParentPlane ? 1 + parent_neg[3 * p + c] : 0;
+        const bool negative = io.code_sign(ctx.sign[c * 3 + sign_state], base + c, checked);
+        if (kChecked && io.stopped()) return stop = base + c, false;
         sp[c] = static_cast<uint8_t>(plane);
         if (count == 0) entry_plane[i] = static_cast<uint8_t>(plane);
         neg[base + c] = negative;
@@ -197,6 +220,17 @@ template <class Io>
         io.significant(base + c, plane);
         ++count;
       }
+      return true;
+    };
+    // Blocks of entries the bit source allows unchecked, one checked entry between them (only
+    // near the end of a decoder's data).
+    for (uint32_t i = run.begin; i < run.end;) {
+      const uint32_t unchecked_end =
+          i + static_cast<uint32_t>(std::min<uint64_t>(io.unchecked_entries(), run.end - i));
+      for (; i < unchecked_end; ++i) entry(Unchecked{}, i);
+      if (i == run.end) break;
+      if (!entry(Checked{}, i)) return false;
+      ++i;
     }
   }
   return true;
@@ -213,23 +247,35 @@ template <class Io>
   const uint8_t* const entry_plane = x.state.entry_plane;
   int32_t* const magnitude = x.state.magnitude;
   Contexts& ctx = x.contexts;
+  // Entry i; false when the bit source stopped.
+  auto refine = [&](auto checked, uint32_t i) -> bool {
+    constexpr bool kChecked = decltype(checked)::value;
+    // Nothing significant above this plane (its first component's plane).
+    if (entry_plane[i] <= plane) return true;
+    const uint32_t idx = 3 * i;
+    for (int c = 0; c < 3; ++c) {
+      const uint8_t sp = sig[idx + c];
+      if (sp == kInsignificant || sp <= plane) continue;
+      BitModel& m = ctx.refinement[c * 2 + (sp == plane + 1)];
+      const bool bit = io.code(m, idx + c, plane, checked);
+      if (kChecked && io.stopped()) return stop = idx + c, false;
+      const int32_t before = magnitude[idx + c];
+      magnitude[idx + c] = before | (int32_t{bit} << plane);
+      io.refined(idx + c, plane, before);
+    }
+    return true;
+  };
   for (const Run& run : x.layout.runs) {
     if (plane + 1 >= x.level_planes[run.level]) continue;  // nothing significant above yet
-    for (uint32_t i = skip_insignificant(entry_plane, run.begin, run.end); i < run.end;
-         i = skip_insignificant(entry_plane, i + 1, run.end)) {
-      // Nothing significant above this plane (its first component's plane).
-      if (entry_plane[i] <= plane) continue;
-      const uint32_t idx = 3 * i;
-      for (int c = 0; c < 3; ++c) {
-        const uint8_t sp = sig[idx + c];
-        if (sp == kInsignificant || sp <= plane) continue;
-        BitModel& m = ctx.refinement[c * 2 + (sp == plane + 1)];
-        const bool bit = io.code(m, idx + c, plane);
-        if (io.stopped()) return stop = idx + c, false;
-        const int32_t before = magnitude[idx + c];
-        magnitude[idx + c] = before | (int32_t{bit} << plane);
-        io.refined(idx + c, plane, before);
-      }
+    for (uint32_t i = run.begin; i < run.end;) {
+      const uint32_t unchecked_end =
+          i + static_cast<uint32_t>(std::min<uint64_t>(io.unchecked_entries(), run.end - i));
+      for (i = skip_insignificant(entry_plane, i, unchecked_end); i < unchecked_end;
+           i = skip_insignificant(entry_plane, i + 1, unchecked_end))
+        refine(Unchecked{}, i);
+      if (i == run.end) break;
+      if (!refine(Checked{}, i)) return false;
+      ++i;
     }
   }
   return true;
@@ -253,12 +299,13 @@ struct StreamStatus {
 // decode_coefficients for a caller that gathers many streams in one array: the reconstruction
 // of entry k's significant components goes to out[slot[k]]; nothing else is written (so the
 // other components keep the zeros the caller put there). `state` is scratch, reused between
-// calls to spare allocations.
+// calls to spare allocations. `layout`: make_layout(tree) when the caller has it (a tree it
+// built itself, trusted: not checked again), else computed.
 Result<StreamStatus> decode_coefficients_into(const CoefficientTree& tree,
                                               std::span<const uint8_t> bytes,
                                               const QuantizerOptions& quantizer,
                                               std::span<const uint32_t> slot, std::span<Vec3d> out,
-                                              PlaneState& state);
+                                              PlaneState& state, const Layout* layout = nullptr);
 
 // The encoder of one stream (encode_coefficients), plane by plane: a caller that needs only a
 // prefix (a file budget) stops coding where no allocation can reach.
@@ -272,8 +319,10 @@ class StreamEncoder {
   // Quantises and codes the header; `tree` and `coefficients` must outlive the encoder, and so
   // must `magnitudes` if given: room for the quantised magnitudes (3 per entry), so that a
   // caller of many streams keeps them in one array (else the encoder allocates its own).
+  // `layout`: make_layout(tree) when the caller has it (trusted), else computed.
   Status start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
-               const QuantizerOptions& quantizer, std::span<uint32_t> magnitudes = {});
+               const QuantizerOptions& quantizer, std::span<uint32_t> magnitudes = {},
+               const Layout* layout = nullptr);
   int next_plane() const;        // -1: every plane coded
   void code_plane();             // the significance and refinement passes of next_plane()
   uint64_t bytes_bound() const;  // a prefix that decodes everything coded so far

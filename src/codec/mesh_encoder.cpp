@@ -282,8 +282,8 @@ Status Encoder::entropy_code(uint64_t max_bytes) {
     const size_t entries = layouts_[s].vertices.size();
     const std::span<const Vec3d> coefficients(local_.data() + stream_offset_[s], entries);
     const std::span<uint32_t> magnitudes(magnitudes_.data() + 3 * stream_offset_[s], 3 * entries);
-    const Status started =
-        coders[s].start(layouts_[s].tree, coefficients, {step_, 0.0}, magnitudes);
+    const Status started = coders[s].start(layouts_[s].tree, coefficients, {step_, 0.0}, magnitudes,
+                                           &layouts_[s].layout);
     if (!started) errors[s] = started.error();
   });
   for (auto& e : errors)

@@ -8,7 +8,6 @@
 #include <cstdint>
 #include <optional>
 
-#include "codec/bitplane_coder.h"
 #include "hierarchy/fresh_array.h"
 
 namespace srwave::codec {
@@ -27,9 +26,26 @@ std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransf
   slots[0].id = kGlobalStream;
   slots[1].id = kBorderStream;
   for (uint32_t p = 0; p < t.patch_count; ++p) slots[2 + p].id = p;
-  // Sized once, then filled in id order (coarse to fine): a stream's entries are its vertices.
+  // Sized once, then filled in id order (coarse to fine): a stream's entries are its vertices,
+  // one run per level (its layout, without make_layout's pass over the entries).
+  const int levels = h.levels();
   std::vector<uint32_t> fill(slots.size(), 0);
-  for (uint32_t v = first; v < end; ++v) ++fill[slot_of(v)];
+  std::vector<uint32_t> level_fill(slots.size() * (levels + 1), 0);  // [slot][level]
+  for (int j = 1; j <= levels; ++j)
+    for (uint32_t v = h.first_odd(j); v < h.vertex_count[j]; ++v)
+      ++level_fill[slot_of(v) * (levels + 1) + j];
+  for (size_t s = 0; s < slots.size(); ++s) {
+    Layout& layout = slots[s].layout;
+    for (int j = 1; j <= levels; ++j) {
+      const uint32_t count = level_fill[s * (levels + 1) + j];
+      if (count == 0) continue;
+      layout.runs.push_back({fill[s], fill[s] + count, static_cast<uint8_t>(j)});
+      layout.max_level = j;
+      fill[s] += count;
+    }
+    layout.present.assign(layout.max_level + 1, false);
+    for (const Run& r : layout.runs) layout.present[r.level] = true;
+  }
   for (size_t s = 0; s < slots.size(); ++s) {
     srwave::detail::reserve_fresh(slots[s].vertices, fill[s]);
     slots[s].vertices.resize(fill[s]);
@@ -103,7 +119,7 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
     if (bytes[s].empty()) return;  // nothing received: zeros
     // The stream's coefficients go straight to their vertices' entries.
     auto decoded = decode_coefficients_into(layout.tree, bytes[s], quantizer, layout.vertices,
-                                            local, scratch.local());
+                                            local, scratch.local(), &layout.layout);
     if (!decoded) {
       errors[s] = decoded.error();
       return;

@@ -6,6 +6,7 @@
 #include <span>
 #include <vector>
 
+#include "codec/bitplane_coder.h"
 #include "codec/codec_frames.h"
 #include "srwave/codec.h"
 #include "srwave/patch.h"
@@ -18,6 +19,7 @@ struct StreamLayout {
   uint32_t id = 0;  // kGlobalStream, kBorderStream or a patch id
   std::vector<uint32_t> vertices;
   CoefficientTree tree;
+  Layout layout;  // make_layout(tree), known from the construction
 };
 
 // Non-empty streams in file order: global, border, patches 0..P-1.
