@@ -73,6 +73,21 @@ TEST(CodecCli, EncodeDecodeInfoRoundTrip) {
   EXPECT_NE(text.out.find("truncation points"), std::string::npos);
 }
 
+// --no-psnr skips the reconstruction only: the same file, no PSNR reported.
+TEST(CodecCli, NoPsnrWritesTheSameFile) {
+  const std::string dir = testing::temp_dir();
+  const std::string with = dir + "/with.srw", without = dir + "/without.srw";
+  ASSERT_EQ(run_cli({"encode", sr_sample(), "-o", with, "--bytes", "6000"}).exit_code, 0);
+  auto enc = run_cli({"encode", sr_sample(), "-o", without, "--bytes", "6000", "--no-psnr"});
+  ASSERT_EQ(enc.exit_code, 0) << enc.err;
+  EXPECT_NE(enc.out.find("not measured"), std::string::npos);
+  EXPECT_EQ(slurp(with), slurp(without));
+  auto json =
+      run_cli({"encode", sr_sample(), "-o", without, "--bytes", "6000", "--no-psnr", "--json"});
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  EXPECT_TRUE(nlohmann::json::parse(json.out)["psnr_vs_sr_db"].is_null());
+}
+
 TEST(CodecCli, PrefixesPatchBudgetsAndUndecodedPrediction) {
   const std::string dir = testing::temp_dir();
   const std::string srw = dir + "/s.srw";

@@ -1,4 +1,4 @@
-// srwave encode IN -o OUT.srw [--bpv B | --bytes N | --psnr DB] [--border ...] [--json]
+// srwave encode IN -o OUT.srw [--bpv B | --bytes N | --psnr DB] [--border ...] [--no-psnr] [--json]
 #include <fmt/format.h>
 
 #include <cmath>
@@ -21,6 +21,7 @@ struct EncodeArgs : CodecArgs {
   int layers = 0;
   size_t min_patch_faces = 0;  // 0: a sixteenth of the segmented level's faces (at least 16)
   bool json = false, no_table = false;
+  bool no_psnr = false;  // skip the reconstruction the PSNR is measured on (same file, faster)
 };
 
 double vertex_psnr(std::span<const Vec3d> a, std::span<const Vec3d> b) {
@@ -51,6 +52,7 @@ int run_encode(const EncodeArgs& a) {
     o.max_bytes =
         static_cast<uint64_t>(std::floor(a.bpv * double(in->original.vertex_count()) / 8));
   o.target_psnr = a.psnr;
+  o.reconstruct = !a.no_psnr;
   auto encoded = encode_mesh(in->hierarchy, in->positions, o);
   if (!encoded)
     return report_error(make_error(encoded.error().code, a.input + ": " + encoded.error().message));
@@ -59,7 +61,8 @@ int run_encode(const EncodeArgs& a) {
     if (Status s = write_mesh(a.sr_output, finest_mesh(in->hierarchy, in->positions)); !s)
       return report_error(s.error());
   const EncodedMesh& e = *encoded;
-  const double psnr = vertex_psnr(e.reconstruction, e.sr_positions);
+  const bool measured = !e.reconstruction.empty();
+  const double psnr = measured ? vertex_psnr(e.reconstruction, e.sr_positions) : NAN;
   const double bpv = 8.0 * double(e.file.size()) / double(in->original.vertex_count());
   if (a.json) {
     nlohmann::json j = encoded_json(e);
@@ -69,7 +72,7 @@ int run_encode(const EncodeArgs& a) {
                   {"remeshed", in->remeshed}};
     j["output"] = a.output;
     j["bits_per_input_vertex"] = bpv;
-    j["psnr_vs_sr_db"] = finite_or_null(psnr);
+    j["psnr_vs_sr_db"] = finite_or_null(psnr);  // null when not measured
     j["seconds"]["read"] = in->seconds_read;
     j["seconds"]["detect"] = in->seconds_detect;
     j["seconds"]["remesh"] = in->seconds_remesh;
@@ -84,9 +87,12 @@ int run_encode(const EncodeArgs& a) {
       "container {} B, {} layers\n",
       e.header_bytes, e.base_bytes, e.segmentation_bytes, e.coefficient_bytes, e.container_bytes,
       e.layers);
-  fmt::print(
-      "quality: PSNR {:.2f} dB against the SR mesh{}\n", psnr,
-      in->remeshed ? " (remeshed input: see `srwave rd` for the error against the input)" : "");
+  if (measured)
+    fmt::print(
+        "quality: PSNR {:.2f} dB against the SR mesh{}\n", psnr,
+        in->remeshed ? " (remeshed input: see `srwave rd` for the error against the input)" : "");
+  else
+    fmt::print("quality: not measured (--no-psnr)\n");
   fmt::print(
       "seconds: {}base {:.3f}, segment {:.3f}, analyze {:.3f}, entropy {:.3f}, allocate "
       "{:.3f}, encode total {:.3f}\n",
@@ -119,6 +125,8 @@ void add_encode_command(CLI::App& app, CommandList& commands) {
                   "also write the SR mesh that was coded (the remeshed input), vertices coarse to "
                   "fine, to reuse it");
   sub->add_flag("--no-rd-table", a->no_table, "omit the table of estimated distortions");
+  sub->add_flag("--no-psnr", a->no_psnr,
+                "do not reconstruct the mesh to report its PSNR (the same file, encoded faster)");
   sub->add_flag("--json", a->json, "print the report as JSON");
   commands.push_back({sub, [a] { return run_encode(*a); }});
 }
