@@ -162,13 +162,18 @@ template <class Io>
   const uint8_t* const parent_neg = neg - 3;
   Contexts& ctx = x.contexts;
   const int max_level = x.layout.max_level;
-  // parent_state() of every significance plane for this plane: a load instead of two compares;
-  // state 0 for no parent.
-  uint8_t parent_state_of[256];
-  for (int sp = 0; sp < 256; ++sp)
-    parent_state_of[sp] = static_cast<uint8_t>(parent_state(static_cast<uint8_t>(sp), plane));
-  parent_state_of[kNoParentPlane] = 0;
+  // Per significance plane of a parent, for this plane: the offset of its parent_state()'s
+  // models (state 0 for no parent), entry decision and component c's: a load instead of two
+  // compares and the index arithmetic.
   constexpr int kBuckets = kLevelBuckets * kPlaneBuckets;  // models per (state, ...) context
+  uint16_t entry_offset_of[256], component_offset_of[3][256];
+  for (int sp = 0; sp < 256; ++sp) {
+    const int ps = sp == kNoParentPlane ? 0 : parent_state(static_cast<uint8_t>(sp), plane);
+    entry_offset_of[sp] = static_cast<uint16_t>(ps * kBuckets);
+    for (int c = 0; c < 3; ++c)
+      component_offset_of[c][sp] =
+          static_cast<uint16_t>((c * kParentStates + ps) * kOtherStates * kBuckets);
+  }
   for (const Run& run : x.layout.runs) {
     const int top = x.level_planes[run.level];
     if (plane >= top) continue;
@@ -187,7 +192,7 @@ template <class Io>
       if (entry_plane[i] == kInsignificant) {
         // One decision for the usual case: the whole entry stays insignificant. Context: the
         // parent's state, the maximum over its components.
-        BitModel& m = vertex_models[parent_state_of[parent_entry_plane[p]] * kBuckets];
+        BitModel& m = vertex_models[entry_offset_of[parent_entry_plane[p]]];
         const bool any = io.code_any(m, i, plane, checked);
         if (kChecked && io.stopped()) return stop = base, false;
         if (!any) return true;
@@ -201,10 +206,8 @@ template <class Io>
         const uint8_t parent_sp = parent_sig[3 * p + c];
         bool bit = true;
         if (!(implied && c == 2 && count == 0)) {
-          const int ps = parent_state_of[parent_sp];
           const int others = std::min(count, kOtherStates - 1);
-          BitModel& m =
-              significance_models[((c * kParentStates + ps) * kOtherStates + others) * kBuckets];
+          BitModel& m = significance_models[component_offset_of[c][parent_sp] + others * kBuckets];
           bit = io.code(m, base + c, plane, checked);
           if (kChecked && io.stopped()) return stop = base + c, false;
         }
