@@ -13,12 +13,20 @@
 
 namespace srwave::codec {
 
+namespace {
+// Component indices 3 i + c fit in 31 bits.
+Status check_tree_size(const CoefficientTree& tree) {
+  if (tree.size() >= (uint64_t{1} << 31) / 3)
+    return make_error(ErrorCode::kLimit, "coefficient tree: too many entries");
+  return Ok{};
+}
+}  // namespace
+
 Result<Layout> make_layout(const CoefficientTree& tree) {
   if (tree.parent.size() != tree.level.size())
     return make_error(ErrorCode::kInvalidArgument,
                       "coefficient tree: parent and level sizes differ");
-  if (tree.size() >= (uint64_t{1} << 31) / 3)
-    return make_error(ErrorCode::kLimit, "coefficient tree: too many entries");
+  SRWAVE_TRY(check_tree_size(tree));
   Layout layout;
   // Raw pointers and the open run in locals: a decoder calls this once per stream.
   const uint8_t* const levels = tree.level.data();
@@ -197,6 +205,8 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
   if (!known) {
     made = make_layout(tree);
     if (!*made) return made->error();
+  } else {
+    SRWAVE_TRY(check_tree_size(tree));
   }
   const Layout* const layout = known ? known : &made->value();
 
@@ -331,6 +341,8 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
   if (!known) {
     made = make_layout(tree);
     if (!*made) return made->error();
+  } else {
+    SRWAVE_TRY(check_tree_size(tree));
   }
   if (coefficients.size() != tree.size())
     return make_error(ErrorCode::kInvalidArgument, "coefficient count differs from the tree");
