@@ -196,19 +196,28 @@ struct PassesDecoded {
   uint32_t stop = 0;  // component index of the cut
 };
 
+// The tree's layout: the caller's `known` one (its tree's size still checked), else one made
+// into `made` (make_layout checks the tree).
+Result<const Layout*> layout_of(const CoefficientTree& tree, const Layout* known,
+                                std::optional<Result<Layout>>* made) {
+  if (known) {
+    SRWAVE_TRY(check_tree_size(tree));
+    return known;
+  }
+  *made = make_layout(tree);
+  if (!**made) return (*made)->error();
+  return &(*made)->value();
+}
+
 // `known`: the tree's layout when the caller has it (else make_layout, which checks the tree).
 Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const uint8_t> bytes,
                                     const QuantizerOptions& quantizer, PlaneState& state,
                                     const Layout* known = nullptr) {
   SRWAVE_TRY(check_quantizer(quantizer));
   std::optional<Result<Layout>> made;
-  if (!known) {
-    made = make_layout(tree);
-    if (!*made) return made->error();
-  } else {
-    SRWAVE_TRY(check_tree_size(tree));
-  }
-  const Layout* const layout = known ? known : &made->value();
+  auto resolved = layout_of(tree, known, &made);
+  if (!resolved) return resolved.error();
+  const Layout* const layout = *resolved;
 
   PassesDecoded out;
   StreamStatus& st = out.status;
@@ -338,17 +347,13 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
                             const Layout* known) {
   SRWAVE_TRY(check_quantizer(quantizer));
   std::optional<Result<Layout>> made;
-  if (!known) {
-    made = make_layout(tree);
-    if (!*made) return made->error();
-  } else {
-    SRWAVE_TRY(check_tree_size(tree));
-  }
+  auto resolved = layout_of(tree, known, &made);
+  if (!resolved) return resolved.error();
   if (coefficients.size() != tree.size())
     return make_error(ErrorCode::kInvalidArgument, "coefficient count differs from the tree");
   s_ = std::make_unique<State>();
   State& st = *s_;
-  st.layout = known ? *known : std::move(made->value());
+  st.layout = made ? std::move(made->value()) : **resolved;
   st.tree = &tree;
 
   const size_t n = 3 * tree.size();
