@@ -219,6 +219,18 @@ TEST(Remesh, ElephantSample) {
   EXPECT_GE(r.report.levels, 3);
 }
 
+TEST(Remesh, ArmadilloAndBunnySamplesAtAFewHundredBaseVertices) {
+  // The two largest samples of the six (26k and 38k vertices): one trial each now.
+  for (const char* name : {"armadillo.off", "bunny00.off"}) {
+    SCOPED_TRACE(name);
+    auto m = read_mesh(testing::sample_mesh(name));
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    const RemeshResult r =
+        remesh_and_check(*m, {.min_psnr = 78, .min_normal_share = 0.93, .max_flipped = 0});
+    EXPECT_LE(r.report.base_vertices, 700u);
+  }
+}
+
 TEST(Remesh, FandiskSample) {
   auto m = read_mesh(testing::sample_mesh("fandisk.off"));
   ASSERT_TRUE(m.ok()) << m.error().message;
