@@ -177,31 +177,36 @@ MAPS-like parameterisation of 1d2761e; automatic base precision 8-16 bits).
 | camel | `--base-vertices 1221` | 68.01 | 0.700 | floor |
 
 Measured again on commit 1f3766b (the remesher of December 2026: own closest-point BVH, the
-untangling's own projections, the error bound `--base-max-error`), same kind of runs:
+untangling's own projections, the error bound `--base-max-error`): `srwave rd MESH OPTIONS
+--clusters 1 --bpv 0.25,0.5,1,1.5,2,3,4,6,8,12,16,24,32 --full --draco --draco-bits 8,10`; base
+mesh bytes from `srwave encode MESH -o x.srw --clusters 1 OPTIONS --bpv 8 --json` (`parts`).
+The `600 / 424` bases with the bound are the sizes `srwave remesh` chooses by default.
 
-| mesh | options | floor dB | 8 bit | 10 bit |
-|---|---|---|---|---|
-| lion-head | defaults (520, 4 levels) | 84.01 | 0.345 | 0.960 |
-| lion-head | `--base-vertices 520 --levels 4 --base-max-error 0.5` (table) | 84.84 | 0.325 | 0.932 |
-| lion-head | `--base-vertices 424 --levels 4 --base-max-error 0.5` (`srwave remesh`'s choice) | 79.69 | 0.326 | 1.396 |
-| lion-head | `--base-max-error 0.5` (291 base) | 72.52 | 0.404 | floor |
-| armadillo | `--base-vertices 1500 --levels 4 --base-max-error 0.5` | 84.04 | 0.320 | 1.008 |
-| elephant | `--base-vertices 512 --levels 3 --base-max-error 0.5` | 77.73 | 0.843 | 4.880 |
-| elephant | `srwave remesh`'s choice (600, 3 levels, bound 0.5 %) | 78.47 | 0.838 | 4.294 |
-| fandisk | `srwave remesh`'s choice (600, 4 levels, bound 0.5 %) | 79.73 | 0.702 | 2.185 |
-| camel | `--base-vertices 416 --levels 4 --base-max-error 0.5` | 80.47 | 0.447 | 1.488 |
-| camel | `srwave remesh`'s choice (1200, 3 levels, bound 0.5 %) | 80.98 | 0.543 | 1.138 |
+| mesh | options | floor dB | 8 bit | 10 bit | base mesh B at 8 bpv |
+|---|---|---|---|---|---|
+| lion-head | defaults (520, 4 levels) | 84.01 | 0.345 | 0.960 | |
+| lion-head | `--base-vertices 520 --levels 4 --base-max-error 0.5` (table) | 84.84 | 0.325 | 0.932 | |
+| lion-head | `--base-vertices 424 --levels 4 --base-max-error 0.5` | 79.69 | 0.326 | 1.396 | |
+| lion-head | `--base-max-error 0.5` (291 base) | 72.52 | 0.404 | floor | |
+| armadillo | `--base-vertices 1500 --levels 4 --base-max-error 0.5` | 84.04 | 0.320 | 1.008 | |
+| elephant | defaults (512, 3 levels) (table) | 75.76 | 0.836 | floor | 1372 |
+| elephant | `--base-vertices 512 --levels 3 --base-max-error 0.5` | 77.73 | 0.843 | 4.880 | |
+| elephant | `--base-vertices 600 --levels 3 --base-max-error 0.5` | 78.64 | 0.832 | 4.142 | 1507 |
+| elephant | `--base-max-error 0.5` (356 base) | 61.04 | not reached | floor | 1183 |
+| fandisk | `--base-vertices 600 --levels 4 --base-max-error 0.5` | 79.76 | 0.720 | 2.245 | 2510 |
+| camel | `--base-vertices 416 --levels 4 --base-max-error 0.5` | 81.10 | 0.423 | 1.396 | 2139 |
+| camel | `--base-vertices 600 --levels 4 --base-max-error 0.5` | 80.86 | 0.378 | 1.264 | 2902 |
 
 **Why elephant and camel miss 1/3 at 8 bits: the base mesh alone.** Draco's 8-bit stream of
 elephant is 3966 bytes, so 1/3 is 1322 bytes; srwave's base mesh alone (Draco at the base
-precision the allocation picks) costs 1370 bytes at 512 base vertices and 1187 at 356 (the
-smallest the 0.5 % error bound allows; its SR mesh floors at 72.7 dB and codes worse, 0.963).
-A coarse mesh's positions barely predict each other: 21-28 bits per base vertex against Draco's
-11.4 per input vertex on the dense mesh. Camel: 1/3 of Draco's 8161 bytes is 2720, and its
-416-vertex base costs 2131 bytes. Meeting the target needs the base positions coded far below
-Draco's cost (e.g. coarse base positions refined inside the embedded stream, so the allocation
-pays for their low bits only where they matter), or bases of about 150-250 vertices that still
-keep the thin legs, trunk, tail and ears.
+precision the allocation picks) costs 1372 bytes at 512 base vertices and 1183 at 356 (the
+smallest the 0.5 % error bound allows; its SR mesh floors at 61 dB). A coarse mesh's positions
+barely predict each other: 21-25 bits per base vertex against Draco's 11.4 per input vertex on
+the dense mesh. Camel: 1/3 of Draco's 8161 bytes is 2720, and its 416- and 600-vertex bases
+cost 2139 and 2902 bytes. Meeting the target needs the base positions coded far below Draco's
+cost (e.g. coarse base positions refined inside the embedded stream, so the allocation pays for
+their low bits only where they matter), or bases of about 150-250 vertices that still keep the
+thin legs, trunk, tail and ears.
 MD
 mv "$tmp/rd.md" docs/rd.md
 echo "wrote docs/rd.md, docs/rd/*.csv, docs/rd/*.png" >&2
