@@ -114,15 +114,15 @@ void coefficient_shares(const SrHierarchy& h, const std::vector<Vec3d>& position
   report.normal_energy_share = energy > 0 ? normal_energy / energy : 1.0;
 }
 
-// RMS distance to a surface of every `stride`-th point. No hint from the previous hit: it may
+// RMS distance of the points to a surface. No hint from the previous hit: it may
 // lie far away, which makes the tree search a large ball.
-double rms_distance(const std::vector<Vec3d>& points, size_t stride, const SurfaceIndex& surface) {
-  const size_t n = (points.size() + stride - 1) / stride;
+double rms_distance(const std::vector<Vec3d>& points, const SurfaceIndex& surface) {
+  const size_t n = points.size();
   const double sum = tbb::parallel_reduce(
       tbb::blocked_range<size_t>(0, n, 4096), 0.0,
       [&](const tbb::blocked_range<size_t>& r, double acc) {
         for (size_t i = r.begin(); i < r.end(); ++i) {
-          const double d = surface.closest(points[i * stride]).distance;
+          const double d = surface.closest(points[i]).distance;
           acc += d * d;
         }
         return acc;
@@ -164,7 +164,7 @@ struct Trial {
 
 // Regions, refinement and the quick check on one base complex; fills the trial's result (its
 // report's base, level, output and check fields) and adds to the stage times.
-Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, int levels,
+Status refine_on_base(const Validated& v, const remesh_detail::BaseComplex& base, int levels,
                       const RemeshOptions& opt, const std::string& name,
                       const std::function<void(const char*, double)>& progress,
                       RemeshStageTimes& seconds, Trial& trial) {
@@ -174,7 +174,7 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, int l
   const uint32_t nv = static_cast<uint32_t>(input.positions.size());
   RemeshReport& rep = result.report;
   auto t = Clock::now();
-  result.base = std::move(base.mesh);
+  result.base = base.mesh;
   rep.base_vertices = static_cast<uint32_t>(result.base.positions.size());
   rep.base_faces = static_cast<uint32_t>(result.base.triangles.size());
   rep.base_flips = base.flips;
@@ -252,8 +252,8 @@ Status refine_on_base(const Validated& v, remesh_detail::BaseComplex base, int l
   // Area samples both ways: the SR mesh's vertices lie on the input (pierced), so its error sits
   // inside its faces (creases cut across), which vertex samples miss.
   const double rms =
-      std::max(rms_distance(sample_surface(input, kCheckSamples, 1).points, 1, *sr_index),
-               rms_distance(sample_surface(sr, kCheckSamples, 1).points, 1, input_index));
+      std::max(rms_distance(sample_surface(input, kCheckSamples, 1).points, *sr_index),
+               rms_distance(sample_surface(sr, kCheckSamples, 1).points, input_index));
   rep.check_psnr_db =
       rms > 0 ? 20 * std::log10(v.diagonal / rms) : std::numeric_limits<double>::infinity();
   trial.sr_index.emplace(std::move(*sr_index));
@@ -390,14 +390,11 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
     r.base_error = base_error_relative;
     seconds.base += seconds_since(tb);
     const int levels = opt.levels ? opt.levels : default_levels((*bases)[i].mesh, nv, opt);
-    // One more level when only the quick PSNR fails (creases), on a copy of the base.
+    // One more level when only the quick PSNR fails (creases).
     const bool may_add_level =
         !opt.levels && !opt.base_vertices &&
         double(sr_vertex_count((*bases)[i].mesh, levels + 1)) <= kMaxExtraLevelDensity * nv;
-    std::optional<remesh_detail::BaseComplex> spare;
-    if (may_add_level) spare = (*bases)[i];
-    SRWAVE_TRY(
-        refine_on_base(v, std::move((*bases)[i]), levels, opt, name, progress, seconds, trial));
+    SRWAVE_TRY(refine_on_base(v, (*bases)[i], levels, opt, name, progress, seconds, trial));
     trials.push_back({r.base_vertices, r.levels, r.flipped_faces, r.normal_share, r.check_psnr_db});
     const bool psnr_only =
         !acceptable(r, opt) && r.flipped_faces == 0 && r.normal_share >= opt.accept_normal_share;
@@ -407,8 +404,7 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
     Trial finer;
     RemeshReport& f = finer.result.report;
     f.base_error = base_error_relative;
-    SRWAVE_TRY(
-        refine_on_base(v, std::move(*spare), levels + 1, opt, name, progress, seconds, finer));
+    SRWAVE_TRY(refine_on_base(v, (*bases)[i], levels + 1, opt, name, progress, seconds, finer));
     trials.push_back({f.base_vertices, f.levels, f.flipped_faces, f.normal_share, f.check_psnr_db});
     if (ranks_above(f, best->result.report, opt)) best = std::move(finer);
     if (acceptable(best->result.report, opt)) break;
