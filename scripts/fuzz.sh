@@ -16,7 +16,7 @@ cmake --build build-fuzz -j"$(nproc)" --target fuzz_mesh_io fuzz_coefficient_fil
 corpus=build-fuzz/corpus
 mkdir -p "$corpus/mesh" "$corpus/coefficients" "$corpus/container" "$corpus/mesh_decode"
 cp tests/data/golden/*.srw "$corpus/container/"
-cp tests/data/golden/mesh_v2.srw "$corpus/mesh_decode/"
+cp tests/data/golden/mesh_v*.srw "$corpus/mesh_decode/"
 cp tests/data/golden/*.srwc "$corpus/coefficients/"
 # The mesh target's first byte picks the format (0 off, 1 obj, 2 ply, 3 stl).
 samples=build-fuzz/data-cache/data/meshes

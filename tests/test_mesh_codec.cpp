@@ -81,31 +81,43 @@ TEST(MeshCodec, SynthesisGainTableMatchesMeasurement) {
   EXPECT_GT(measured[1], 1.0);  // not orthogonal: an error grows through synthesis
 }
 
+// The floor is q on the normal component and q / tau on the tangential ones (tau = 1: q on all).
 TEST(MeshCodec, FullRateIsWithinTheQuantisationFloor) {
-  const EncodedMesh& e = full_encoding();
-  ASSERT_GE(e.patch_count, 2u) << "the sample should have patches";
-  auto decoded = decode_mesh(bytes_of(e.file));
-  ASSERT_TRUE(decoded.ok()) << decoded.error().message;
-  ASSERT_EQ(decoded->positions.size(), e.sr_positions.size());
-  // Every vertex of the finest level has error at most q/2 per component at full rate before
-  // propagation; coarse errors spread through Butterfly synthesis but are smaller (q / w_j).
-  double sum = 0, worst = 0;
-  for (size_t v = 0; v < e.sr_positions.size(); ++v) {
-    const double d = norm(decoded->positions[v] - e.sr_positions[v]);
-    sum += d * d;
-    worst = std::max(worst, d);
+  EncodeOptions unit;
+  unit.tangent_weight = 1;
+  const auto e1 = encode_mesh(sample().hierarchy, sample().positions, unit);
+  ASSERT_TRUE(e1.ok()) << e1.error().message;
+  for (const EncodedMesh* e : {&full_encoding(), &*e1}) {
+    const double tau = e->tangent_weight;
+    ASSERT_GE(e->patch_count, 2u) << "the sample should have patches";
+    auto decoded = decode_mesh(bytes_of(e->file));
+    ASSERT_TRUE(decoded.ok()) << decoded.error().message;
+    ASSERT_EQ(decoded->positions.size(), e->sr_positions.size());
+    // Every vertex of the finest level has error at most q/2 per component (q / (2 tau)
+    // tangentially) at full rate before propagation; coarse errors spread through Butterfly
+    // synthesis but are smaller (q / w_j).
+    double sum = 0, worst = 0;
+    for (size_t v = 0; v < e->sr_positions.size(); ++v) {
+      const double d = norm(decoded->positions[v] - e->sr_positions[v]);
+      sum += d * d;
+      worst = std::max(worst, d);
+    }
+    const double rms = std::sqrt(sum / e->sr_positions.size());
+    EXPECT_LT(rms, e->step / tau) << tau;
+    EXPECT_LT(worst, 8 * e->step / tau) << tau;
+    EXPECT_GT(psnr(decoded->positions, e->sr_positions), 96.0 + 20 * std::log10(tau)) << tau;
+    // The decoder's hierarchy is the encoder's, and it equals the encoder's own reconstruction.
+    EXPECT_EQ(decoded->hierarchy.vertex_count, e->hierarchy.vertex_count);
+    EXPECT_EQ(decoded->positions, e->reconstruction);
   }
-  const double rms = std::sqrt(sum / e.sr_positions.size());
-  EXPECT_LT(rms, e.step);
-  EXPECT_LT(worst, 8 * e.step);
-  EXPECT_GT(psnr(decoded->positions, e.sr_positions), 96.0);
-  // The decoder's hierarchy is the encoder's, and it equals the encoder's own reconstruction.
-  EXPECT_EQ(decoded->hierarchy.vertex_count, e.hierarchy.vertex_count);
-  EXPECT_EQ(decoded->positions, e.reconstruction);
+  // The default codes the tangential components coarser: a smaller whole stream.
+  EXPECT_LT(full_encoding().tangent_weight, 1.0);
+  EXPECT_LT(full_encoding().file.size(), e1->file.size());
 }
 
 TEST(MeshCodec, BudgetedFileDecodesToTheEncodersReconstruction) {
-  for (uint64_t budget : {2500, 6000, 20000}) {
+  const uint64_t whole = full_encoding().file.size();
+  for (uint64_t budget : {uint64_t{2500}, uint64_t{6000}, whole * 3 / 4}) {
     EncodeOptions o;
     o.max_bytes = budget;
     auto e = encode_mesh(sample().hierarchy, sample().positions, o);
@@ -425,28 +437,16 @@ TEST(MeshCodec, SummaryListsStreamsAndTruncationPoints) {
   }
 }
 
-// Format version 2 is decoded forever: the golden file must decode to the stored mesh.
-TEST(MeshCodec, GoldenVersion2) {
+// A golden file decodes forever to its stored positions.
+void expect_golden_decodes(const std::string& name) {
   const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
-  SrMesh small = half_rough_sphere(3);
-  EncodeOptions o;
-  o.max_bytes = 3000;
-  o.segment.min_patch_faces = 4;
-  if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
-    auto e = encode_mesh(small.hierarchy, small.positions, o);
-    ASSERT_TRUE(e.ok());
-    std::ofstream(dir + "mesh_v2.srw", std::ios::binary) << e->file;
-    std::ofstream out(dir + "mesh_v2_decoded.txt");
-    out.precision(17);
-    for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
-  }
-  std::ifstream in(dir + "mesh_v2.srw", std::ios::binary);
+  std::ifstream in(dir + name + ".srw", std::ios::binary);
   std::stringstream s;
   s << in.rdbuf();
-  ASSERT_FALSE(s.str().empty());
-  auto d = decode_mesh(bytes_of(s.str()), {}, "mesh_v2.srw");
+  ASSERT_FALSE(s.str().empty()) << name;
+  auto d = decode_mesh(bytes_of(s.str()), {}, name);
   ASSERT_TRUE(d.ok()) << d.error().message;
-  std::ifstream expected(dir + "mesh_v2_decoded.txt");
+  std::ifstream expected(dir + name + "_decoded.txt");
   size_t n = 0;
   Vec3d p;
   while (expected >> p.x >> p.y >> p.z) {
@@ -455,6 +455,38 @@ TEST(MeshCodec, GoldenVersion2) {
     ++n;
   }
   EXPECT_EQ(n, d->positions.size());
+}
+
+// Format version 2 (no tangent weight: tau = 1), written by srwave before version 3.
+TEST(MeshCodec, GoldenVersion2) {
+  expect_golden_decodes("mesh_v2");
+}
+
+// Format version 3, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+TEST(MeshCodec, GoldenVersion3) {
+  const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
+  if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
+    SrMesh small = half_rough_sphere(3);
+    EncodeOptions o;
+    o.max_bytes = 3000;
+    o.segment.min_patch_faces = 4;
+    auto e = encode_mesh(small.hierarchy, small.positions, o);
+    ASSERT_TRUE(e.ok());
+    std::ofstream(dir + "mesh_v3.srw", std::ios::binary) << e->file;
+    std::ofstream out(dir + "mesh_v3_decoded.txt");
+    out.precision(17);
+    for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  }
+  expect_golden_decodes("mesh_v3");
+  auto s = summarize_mesh_file(bytes_of([&] {
+    std::ifstream in(dir + "mesh_v3.srw", std::ios::binary);
+    std::stringstream b;
+    b << in.rdbuf();
+    return b.str();
+  }()));
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ(s->container_version, 3);
+  EXPECT_EQ(s->tangent_weight, 0.125);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include "codec/codec_payloads.h"
 #include "codec/rate_allocation.h"
+#include "srwave/format.h"
 
 namespace srwave::codec {
 namespace {
@@ -121,8 +122,10 @@ TEST(CodecPayloads, HeaderRoundTripAndValidation) {
   h.base_faces = 196;
   h.reference_vertex_count = 6475;
   h.level_weights = {25.3f, 12.7f, 3.2f, 1.0f};
+  h.tangent_weight = 0.25f;
   const std::vector<uint8_t> bytes = write_codec_header(h);
-  auto back = read_codec_header(bytes);
+  const uint16_t version = format::kContainerVersion;
+  auto back = read_codec_header(bytes, version);
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->levels, 4);
   EXPECT_EQ(back->border, BorderRule::kPB);
@@ -131,14 +134,39 @@ TEST(CodecPayloads, HeaderRoundTripAndValidation) {
   EXPECT_EQ(back->base_faces, 196u);
   EXPECT_EQ(back->reference_vertex_count, 6475u);
   EXPECT_EQ(back->level_weights, h.level_weights);
+  EXPECT_EQ(back->tangent_weight, 0.25f);
   for (size_t n = 0; n < bytes.size(); ++n)
-    EXPECT_FALSE(read_codec_header(std::span(bytes).first(n)).ok()) << n;
+    EXPECT_FALSE(read_codec_header(std::span(bytes).first(n), version).ok()) << n;
+  // A version-2 header has no tangent weight: these bytes are 4 too long for it.
+  EXPECT_FALSE(read_codec_header(bytes, 2).ok());
   auto bad = bytes;
   bad[2] = 4;  // segmentation level = levels
-  EXPECT_FALSE(read_codec_header(bad).ok());
+  EXPECT_FALSE(read_codec_header(bad, version).ok());
   bad = bytes;
   bad[1] = 3;  // unknown rule
-  EXPECT_FALSE(read_codec_header(bad).ok());
+  EXPECT_FALSE(read_codec_header(bad, version).ok());
+  for (float tau : {0.0f, -0.5f, 1.5f, 1e-4f, std::nanf(""), INFINITY}) {
+    CodecHeader t = h;
+    t.tangent_weight = tau;
+    EXPECT_FALSE(read_codec_header(write_codec_header(t), version).ok()) << tau;
+  }
+}
+
+// Version 2 headers (no tangent weight) still read, with tau = 1.
+TEST(CodecPayloads, Version2HeaderHasUnitTangentWeight) {
+  CodecHeader h;
+  h.levels = 2;
+  h.step = 1e-4;
+  h.base_vertices = 12;
+  h.base_faces = 20;
+  h.level_weights = {1.6f, 1.0f};
+  h.tangent_weight = 0.5f;
+  std::vector<uint8_t> bytes = write_codec_header(h);
+  bytes.erase(bytes.begin() + 32, bytes.begin() + 36);  // the version-2 layout
+  auto back = read_codec_header(bytes, 2);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->tangent_weight, 1.0f);
+  EXPECT_EQ(back->level_weights, h.level_weights);
 }
 
 TEST(CodecPayloads, SegmentationRoundTripAndEveryPrefix) {

@@ -48,6 +48,7 @@ int run_srw_info(const std::string& path, bool json) {
         {"clusters", s.clusters},
         {"step", s.step},
         {"level_weights", s.level_weights},
+        {"tangent_weight", s.tangent_weight},
         {"chunks",
          {{"header", s.header_bytes},
           {"base_mesh", s.base_bytes},
@@ -69,8 +70,11 @@ int run_srw_info(const std::string& path, bool json) {
       s.levels, s.base_vertices, s.base_faces, s.vertices, s.faces);
   fmt::print("chunks:       header {} B, base mesh {} B (Draco), segmentation {} B\n",
              s.header_bytes, s.base_bytes, s.segmentation_bytes);
-  fmt::print("patches:      {} on level {} ({} clusters), border rule {}, step {:.4g}\n",
-             s.patch_count, s.segmentation_level, s.clusters, border_rule_name(s.border), s.step);
+  fmt::print(
+      "patches:      {} on level {} ({} clusters), border rule {}, step {:.4g}, tangent weight "
+      "{:.4g}\n",
+      s.patch_count, s.segmentation_level, s.clusters, border_rule_name(s.border), s.step,
+      s.tangent_weight);
   fmt::print("{:<12} {:>8} {:>8} {:>10} {:>14} {:>14}\n", "stream", "cluster", "entries", "bytes",
              "initial dist.", "final dist.");
   for (const StreamSummary& st : s.streams)

@@ -31,6 +31,11 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "Draco quantisation bits of the base mesh [default: automatic, 8 to 16 by the "
                   "rate allocation]")
       ->check(CLI::Range(4, 24));
+  sub->add_option("--tangent-weight", a->tangent_weight,
+                  "weight of the tangential coefficient components against the normal one "
+                  "(1: code them alike; smaller: the normal components first)")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0 / 1024, 1.0));
   sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", a->base_vertices,
@@ -71,6 +76,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   o.segment.level = a.segment_level;
   o.quantization_bits = a.quantization_bits;
   o.base_position_bits = a.base_bits;
+  o.tangent_weight = a.tangent_weight;
   o.threads = a.threads;
   o.reference_vertex_count = static_cast<uint32_t>(out.sr.original.vertex_count());
   return out;
@@ -109,6 +115,7 @@ nlohmann::json encoded_json(const EncodedMesh& e) {
           {"segmentation_level", e.segmentation_level},
           {"step", e.step},
           {"level_weights", e.level_weights},
+          {"tangent_weight", e.tangent_weight},
           {"layers", e.layers},
           {"estimated_distortion", e.estimated_distortion},
           {"parts",

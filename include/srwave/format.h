@@ -26,9 +26,10 @@ inline constexpr int kArithmeticMaxAdaptShift = 7;     // steady-state adaptatio
 // Chunked container of a compressed mesh (.srw, include/srwave/container.h): a header, a chunk
 // index a server can slice without decoding, then the chunk payloads in index order.
 inline constexpr char kContainerMagic[4] = {'S', 'R', 'W', 'V'};
-// Version 1: chunk types 1 to 4 (no codec payloads defined yet). Version 2 (current): the codec
-// payloads of docs/format.md and chunk type 5 (distortion table).
-inline constexpr uint16_t kContainerVersion = 2;
+// Version 1: chunk types 1 to 4 (no codec payloads defined yet). Version 2: the codec payloads
+// of docs/format.md and chunk type 5 (distortion table). Version 3 (current): the same container;
+// the codec header adds the tangent weight (f32 at offset 32), in [kMinTangentWeight, 1].
+inline constexpr uint16_t kContainerVersion = 3;
 inline constexpr uint16_t kContainerOldestVersion = 1;
 // Version 2 header: magic, version, flags, chunk count, index bytes, CRC. Index entries: u8
 // type, varint part, varint stream + 2, varint length, u32 CRC (7 to 20 bytes).
@@ -40,5 +41,6 @@ inline constexpr uint32_t kContainerHeaderBytesV1 = 16;
 inline constexpr uint32_t kContainerIndexEntryBytesV1 = 16;
 inline constexpr uint32_t kContainerMaxChunks = 1u << 20;
 inline constexpr uint32_t kContainerMaxChunkBytes = 1u << 30;
+inline constexpr float kMinTangentWeight = 1.0f / 1024;
 
 }  // namespace srwave::format

@@ -42,6 +42,11 @@ struct EncodeOptions {
   // Quantisation floor: the finest level's step is q = bbox diagonal / 2^quantization_bits;
   // coarser levels get q / w_j (w_j: synthesis gain weight). Everything is coded down to it.
   int quantization_bits = 16;
+  // τ: the tangent and bitangent components of every coefficient are coded times w_j·τ, the
+  // normal times w_j. A tangential move of an SR vertex barely moves the surface, so τ < 1 spends
+  // the bytes on the normal components first (their tangential floor is q / τ). Stored as f32,
+  // in [1/1024, 1]; docs/codec.md, step 5, has the measurements behind the default.
+  double tangent_weight = 0.125;
   // Draco quantisation of the base mesh (raised if vertices would merge). 0: automatic, one of
   // 8, 9, 10, 11, 12, 14, 16 chosen by the rate allocation's slope (docs/codec.md, step 2).
   int base_position_bits = 0;
@@ -79,6 +84,7 @@ struct EncodedMesh {
   int segmentation_level = 0;
   double step = 0;
   std::vector<double> level_weights;  // w_j, j = 1..J
+  double tangent_weight = 1;          // τ as stored (f32)
   uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0, coefficient_bytes = 0,
            container_bytes = 0;  // container: magic, index and the distortion table
   std::vector<StreamSummary> streams;
@@ -152,6 +158,7 @@ struct FileSummary {
   int clusters = 0;
   double step = 0;
   std::vector<double> level_weights;
+  double tangent_weight = 1;  // 1 in version 2 files
   uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0;
   std::vector<StreamSummary> streams;
   struct Part {

@@ -9,6 +9,7 @@
 
 #include "codec/arithmetic_coder.h"
 #include "mesh/little_endian.h"
+#include "srwave/format.h"
 #include "srwave/hierarchy.h"
 #include "srwave/segment.h"
 
@@ -41,12 +42,15 @@ std::vector<uint8_t> write_codec_header(const CodecHeader& h) {
   put<uint32_t>(out, h.base_vertices);
   put<uint32_t>(out, h.base_faces);
   put<uint32_t>(out, h.reference_vertex_count);
+  put<float>(out, h.tangent_weight);
   for (float w : h.level_weights) put<float>(out, w);
   return to_bytes(out);
 }
 
-Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes) {
-  if (bytes.size() < kHeaderFixedBytes) return corrupt("codec header too short");
+Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes, uint16_t container_version) {
+  // Version 3 adds the tangent weight after the fixed fields.
+  const size_t fixed = kHeaderFixedBytes + (container_version >= 3 ? 4 : 0);
+  if (bytes.size() < fixed) return corrupt("codec header too short");
   const uint8_t* p = bytes.data();
   CodecHeader h;
   h.levels = p[0];
@@ -67,10 +71,17 @@ Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes) {
   h.base_vertices = get<uint32_t>(p + 20);
   h.base_faces = get<uint32_t>(p + 24);
   h.reference_vertex_count = get<uint32_t>(p + 28);
-  if (bytes.size() != kHeaderFixedBytes + 4 * size_t(h.levels))
+  if (bytes.size() != fixed + 4 * size_t(h.levels))
     return corrupt(fmt::format("codec header of {} bytes for {} levels", bytes.size(), h.levels));
+  if (container_version >= 3) {
+    h.tangent_weight = get<float>(p + kHeaderFixedBytes);
+    if (!(std::isfinite(h.tangent_weight) && h.tangent_weight >= format::kMinTangentWeight &&
+          h.tangent_weight <= 1))
+      return corrupt(fmt::format("codec header: tangent weight {} outside [{}, 1]",
+                                 h.tangent_weight, format::kMinTangentWeight));
+  }
   for (int j = 0; j < h.levels; ++j) {
-    const float w = get<float>(p + kHeaderFixedBytes + 4 * j);
+    const float w = get<float>(p + fixed + 4 * j);
     if (!(std::isfinite(w) && w > 0)) return corrupt("codec header: invalid level weight");
     h.level_weights.push_back(w);
   }

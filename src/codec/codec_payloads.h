@@ -24,9 +24,13 @@ struct CodecHeader {
   uint32_t base_vertices = 0, base_faces = 0;
   uint32_t reference_vertex_count = 0;  // the user's original mesh (bits per vertex)
   std::vector<float> level_weights;     // w_j for j = 1..J, finite and > 0
+  // τ: the tangent and bitangent components are coded times w_j·τ, the normal times w_j
+  // (container version 3; version 2 files have none, i.e. τ = 1).
+  float tangent_weight = 1;
 };
+// Writes the current container version's header; reads that of `container_version` (2 or 3).
 std::vector<uint8_t> write_codec_header(const CodecHeader& header);
-Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes);
+Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes, uint16_t container_version);
 
 struct SegmentationPayload {
   uint32_t patch_count = 0;

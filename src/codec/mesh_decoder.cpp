@@ -88,7 +88,7 @@ struct Model {
 Result<Model> read_model(const FileLayout& layout, uint64_t max_faces, const std::string& name) {
   auto named = [&](const Error& e) { return make_error(e.code, name + ": " + e.message); };
   Model m;
-  auto header = read_codec_header(layout.header->bytes);
+  auto header = read_codec_header(layout.header->bytes, layout.view.version);
   if (!header) return named(header.error());
   m.header = std::move(header.value());
   auto base = decode_base_mesh(layout.base->bytes, m.header.base_vertices, m.header.base_faces,
@@ -170,8 +170,9 @@ Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o
       stencils = &midpoint;
     }
   }
-  std::vector<double> weights(model->header.level_weights.begin(),
-                              model->header.level_weights.end());
+  const std::vector<double> level_weights(model->header.level_weights.begin(),
+                                          model->header.level_weights.end());
+  const std::vector<Vec3d> weights = component_weights(level_weights, model->header.tangent_weight);
   out.positions = reconstruct_positions(h, transform, *stencils, model->base.base_positions,
                                         local.span(), weights, {.threads = o.threads});
   out.seconds.synthesis = seconds_since(t);
@@ -226,6 +227,7 @@ Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file, const std
   s.clusters = model->segmentation.clusters;
   s.step = model->header.step;
   s.level_weights.assign(model->header.level_weights.begin(), model->header.level_weights.end());
+  s.tangent_weight = model->header.tangent_weight;
   s.header_bytes = layout->header->length;
   s.base_bytes = layout->base->length;
   s.segmentation_bytes = layout->segmentation->length;

@@ -70,6 +70,8 @@ Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const En
     return make_error(ErrorCode::kInvalidArgument, "the PSNR target must be positive");
   if (!(o.min_patch_share >= 0 && o.min_patch_share <= 1))
     return make_error(ErrorCode::kInvalidArgument, "the minimum patch share must be in [0, 1]");
+  if (!(o.tangent_weight >= format::kMinTangentWeight && o.tangent_weight <= 1))
+    return make_error(ErrorCode::kInvalidArgument, "the tangent weight must be in [1/1024, 1]");
   if (o.layers < 0 || o.layers > 64)
     return make_error(ErrorCode::kInvalidArgument, "layers must be in [0, 64]");
   return Ok{};
@@ -122,6 +124,7 @@ class Encoder {
   std::vector<Vec3d> positions_;        // scratch: the closed loop's and a cut's reconstruction
   bool closed_loop_positions_ = false;  // positions_ holds the closed loop's reconstruction
   std::vector<double> weights_;
+  std::vector<Vec3d> component_weights_;  // per level: weights_ times (1, τ, τ)
   double step_ = 0, diagonal_ = 0;
   std::vector<StreamLayout> layouts_;
   std::vector<CodedStream> streams_;
@@ -211,6 +214,8 @@ void Encoder::prepare_coefficients() {
   weights_.clear();
   for (int j = 1; j <= levels; ++j)
     weights_.push_back(static_cast<float>(std::sqrt(butterfly_synthesis_gain(levels - j))));
+  // The file stores τ as f32: the encoder uses that value, as the decoder will.
+  component_weights_ = component_weights(weights_, static_cast<float>(o_.tangent_weight));
   step_ = diagonal_ / std::ldexp(1.0, o_.quantization_bits);
   closed_loop();
   seconds_.analyze += seconds_since(t);
@@ -228,24 +233,27 @@ void Encoder::closed_loop() {
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), positions_.begin());
   CodecFrames frames(h, transform_);
   const double q = step_;
-  std::vector<double> inverse_weights;  // once per level, not per vertex
-  for (double w : weights_) inverse_weights.push_back(1.0 / w);
-  reconstruct_levels(h, transform_.stencils, frames, positions_,
-                     [&](int j, uint32_t v, const LocalFrame& f) {
-                       const double w = weights_[j - 1], inverse = inverse_weights[j - 1];
-                       const Vec3d l = to_local(f, detail_[v]) * w;
-                       local_[slot_[v - first]] = l;
-                       Vec3d deq;
-                       for (int c = 0; c < 3; ++c) {
-                         // The decoder's reconstruction of a fully decoded component
-                         // (bitplane_coder).
-                         const int32_t m = static_cast<int32_t>(std::floor(std::abs(l[c]) / q));
-                         const double r = codec::reconstruct(m, 0, 0.0) * q;
-                         deq[c] = m == 0 ? 0.0 : (l[c] < 0 ? -r : r);
-                       }
-                       return from_local(f, deq * inverse);
-                     },
-                     {.threads = o_.threads});
+  std::vector<Vec3d> inverse_weights;  // once per level, not per vertex (as reconstruct_positions)
+  for (const Vec3d& w : component_weights_)
+    inverse_weights.push_back({1.0 / w.x, 1.0 / w.y, 1.0 / w.z});
+  reconstruct_levels(
+      h, transform_.stencils, frames, positions_,
+      [&](int j, uint32_t v, const LocalFrame& f) {
+        const Vec3d w = component_weights_[j - 1], inverse = inverse_weights[j - 1];
+        const Vec3d d = to_local(f, detail_[v]);
+        const Vec3d l{d.x * w.x, d.y * w.y, d.z * w.z};
+        local_[slot_[v - first]] = l;
+        Vec3d deq;
+        for (int c = 0; c < 3; ++c) {
+          // The decoder's reconstruction of a fully decoded component
+          // (bitplane_coder).
+          const int32_t m = static_cast<int32_t>(std::floor(std::abs(l[c]) / q));
+          const double r = codec::reconstruct(m, 0, 0.0) * q;
+          deq[c] = m == 0 ? 0.0 : (l[c] < 0 ? -r : r);
+        }
+        return from_local(f, {deq.x * inverse.x, deq.y * inverse.y, deq.z * inverse.z});
+      },
+      {.threads = o_.threads});
   closed_loop_positions_ = true;
 }
 
@@ -364,8 +372,8 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
   // The closed loop's scratch is not needed any more: its memory holds the reconstruction.
   closed_loop_positions_ = false;
   return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
-                               base_.base_positions, local, weights_, {.threads = o_.threads},
-                               std::move(positions_));
+                               base_.base_positions, local, component_weights_,
+                               {.threads = o_.threads}, std::move(positions_));
 }
 
 uint64_t Encoder::fixed_bytes() const {
@@ -495,6 +503,7 @@ void Encoder::write_fixed_chunks() {
   header.reference_vertex_count =
       o_.reference_vertex_count ? o_.reference_vertex_count : h.total_vertex_count();
   for (double w : weights_) header.level_weights.push_back(static_cast<float>(w));
+  header.tangent_weight = static_cast<float>(o_.tangent_weight);
   header_ = write_codec_header(header);
   segmentation_bytes_ = write_segmentation({segmentation_.patch_count(), segmentation_.clusters,
                                             segmentation_.patch_cluster, segmentation_.face_patch},
@@ -573,6 +582,7 @@ Result<EncodedMesh> Encoder::run() {
   out.segmentation_level = segmentation_.level;
   out.step = step_;
   out.level_weights = weights_;
+  out.tangent_weight = static_cast<float>(o_.tangent_weight);
   seconds_.total = seconds_since(start);
   out.seconds = seconds_;
   return out;

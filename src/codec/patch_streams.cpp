@@ -131,10 +131,16 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
   return out;
 }
 
+std::vector<Vec3d> component_weights(std::span<const double> level_weights, double tangent_weight) {
+  std::vector<Vec3d> out;
+  for (double w : level_weights) out.push_back({w, w * tangent_weight, w * tangent_weight});
+  return out;
+}
+
 std::vector<Vec3d> reconstruct_positions(
     const SrHierarchy& h, const PatchTransform& transform, const Stencils& stencils,
     std::span<const Vec3d> base_positions, std::span<const Vec3d> local,
-    std::span<const double> weights, const LiftingOptions& lifting, std::vector<Vec3d> scratch) {
+    std::span<const Vec3d> weights, const LiftingOptions& lifting, std::vector<Vec3d> scratch) {
   // The largest fresh allocation of a decode (24 bytes per SR vertex), unless the caller's
   // scratch has the room. Zero past the base either way (the normal sums rely on it).
   std::vector<Vec3d> data = std::move(scratch);
@@ -146,12 +152,14 @@ std::vector<Vec3d> reconstruct_positions(
   data.resize(h.total_vertex_count());
   std::copy(base_positions.begin(), base_positions.end(), data.begin());
   CodecFrames frames(h, transform);
-  std::vector<double> inverse(weights.size());
-  for (size_t j = 0; j < weights.size(); ++j) inverse[j] = 1.0 / weights[j];
+  std::vector<Vec3d> inverse(weights.size());
+  for (size_t j = 0; j < weights.size(); ++j)
+    inverse[j] = {1.0 / weights[j].x, 1.0 / weights[j].y, 1.0 / weights[j].z};
   reconstruct_levels(
       h, stencils, frames, data,
       [&](int j, uint32_t v, const LocalFrame& f) {
-        return from_local(f, local[v] * inverse[j - 1]);
+        const Vec3d l = local[v], s = inverse[j - 1];
+        return from_local(f, {l.x * s.x, l.y * s.y, l.z * s.z});
       },
       lifting, /*zeroed=*/true);
   return data;

@@ -40,15 +40,16 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
                                                  const QuantizerOptions& quantizer,
                                                  std::span<Vec3d> local);
 
+// The factors of level j's local components (normal, tangent, bitangent), entry j - 1:
+// (w_j, w_j·τ, w_j·τ) from the level weights w_j and the tangent weight τ (docs/codec.md, step 5).
+std::vector<Vec3d> component_weights(std::span<const double> level_weights, double tangent_weight);
+
 // Positions of every level from the base positions and the weighted local coefficients
-// (`weights[j - 1]` = w_j), written into the memory of `scratch` when it has room (contents
-// discarded): a caller's dead array of that size spares fresh pages.
-std::vector<Vec3d> reconstruct_positions(const SrHierarchy& h, const PatchTransform& transform,
-                                         const Stencils& stencils,
-                                         std::span<const Vec3d> base_positions,
-                                         std::span<const Vec3d> local,
-                                         std::span<const double> weights,
-                                         const LiftingOptions& lifting,
-                                         std::vector<Vec3d> scratch = {});
+// (`weights[j - 1]`: level j's component_weights), written into the memory of `scratch` when it
+// has room (contents discarded): a caller's dead array of that size spares fresh pages.
+std::vector<Vec3d> reconstruct_positions(
+    const SrHierarchy& h, const PatchTransform& transform, const Stencils& stencils,
+    std::span<const Vec3d> base_positions, std::span<const Vec3d> local,
+    std::span<const Vec3d> weights, const LiftingOptions& lifting, std::vector<Vec3d> scratch = {});
 
 }  // namespace srwave::codec
