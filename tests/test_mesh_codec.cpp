@@ -410,6 +410,35 @@ TEST(MeshCodec, RejectsBadInputAndOptions) {
   auto e = encode_mesh(s.hierarchy, s.positions, tiny);
   ASSERT_FALSE(e.ok());
   EXPECT_NE(e.error().message.find("below"), std::string::npos);
+  for (double tau : {0.0, -1.0, 1.5, 1e-4, double(NAN)}) {
+    EncodeOptions o;
+    o.tangent_weight = tau;
+    EXPECT_EQ(encode_mesh(s.hierarchy, s.positions, o).error().code, ErrorCode::kInvalidArgument)
+        << tau;
+  }
+}
+
+// One patch is coded as a segmentation of level 0 (one stream) unless the level was asked for;
+// at the same budget that loses nothing against the two streams of level J - 3.
+TEST(MeshCodec, OnePatchIsOneStream) {
+  EncodeOptions o;
+  o.segment.clusters = 1;
+  o.max_bytes = 6000;
+  auto one = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_TRUE(one.ok()) << one.error().message;
+  EXPECT_EQ(one->patch_count, 1u);
+  EXPECT_EQ(one->segmentation_level, 0);
+  EXPECT_EQ(one->streams.size(), 1u);
+  o.segment.level = sample().hierarchy.levels() - 3;
+  auto two = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_TRUE(two.ok()) << two.error().message;
+  EXPECT_EQ(two->segmentation_level, o.segment.level);
+  EXPECT_EQ(two->streams.size(), 2u);
+  EXPECT_GE(psnr(one->reconstruction, one->sr_positions),
+            psnr(two->reconstruction, two->sr_positions));
+  auto d = decode_mesh(bytes_of(one->file));
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_EQ(d->positions, one->reconstruction);
 }
 
 TEST(MeshCodec, SummaryListsStreamsAndTruncationPoints) {

@@ -178,6 +178,15 @@ Status Encoder::prepare_patches() {
   auto seg = segment(h, global_detail, so);
   if (!seg) return seg.error();
   segmentation_ = std::move(seg.value());
+  // One patch (one cluster, or small patches merged): the same said at level 0 codes one stream
+  // instead of a global one for levels 1..c and the patch's, and spares a stream header, its
+  // chunks and the split of the allocation (docs/codec.md, step 3).
+  if (o_.segment.level < 0 && segmentation_.patch_count() == 1 && segmentation_.level > 0) {
+    segmentation_.level = 0;
+    segmentation_.face_patch.assign(h.base_triangles.size(), 0);
+    segmentation_.vertex_roughness.clear();
+    segmentation_.vertex_cluster.clear();
+  }
   if (segmentation_.patch_count() > kMaxPatches)
     return make_error(ErrorCode::kLimit, fmt::format("{} patches exceed the limit of {}",
                                                      segmentation_.patch_count(), kMaxPatches));
