@@ -4,10 +4,11 @@
 // wavelet coefficients are computed against the quantised base), the SR mesh is segmented by
 // roughness into patches of a coarse level c, transformed patch by patch with a border rule,
 // its coefficients are taken to local frames computed from the decoder's own reconstruction,
-// weighted per level by the synthesis gain and coded in one embedded bit-plane stream per patch
-// (plus a global stream for levels <= c and a border stream). A Lagrangian search picks where to
-// cut each stream so the file meets the budget with the least estimated distortion; the cut
-// streams are laid out in quality layers, so every prefix of the file decodes.
+// weighted per level by the synthesis gain (the tangential components also by the tangent weight
+// τ: the normal ones, which move the surface, come first) and coded in one embedded bit-plane
+// stream per patch (plus a global stream for levels <= c and a border stream). A Lagrangian
+// search picks where to cut each stream so the file meets the budget with the least estimated
+// distortion; the cut streams are laid out in quality layers, so every prefix of the file decodes.
 //
 // docs/codec.md explains the design and the measurements, docs/format.md specifies the bytes.
 //

@@ -34,6 +34,17 @@ constexpr uint64_t kContainerFixed = format::kContainerHeaderBytes + 4;  // head
 // Automatic base precision: the first encoding uses a guess, then the Lagrangian choice among
 // the candidates (base_precision.h) may ask for one more encoding of the coefficients.
 constexpr int kGuessBudgeted = 14, kGuessFull = 16;
+
+// The first guess of the automatic base precision under a byte budget (a wrong guess costs a
+// second encoding). What the choice picked at 0.25, 0.5, 1, 2, 3, 4 and 6 bits per SR vertex: on
+// fandisk (100 base vertices, 4 levels) 8, 10, 12, 14, 16, 16, 16; on lion-head (520, 4) 11, 12,
+// 16, 16, 16, 16, 14. Low rates keep 14: their choice also depends on the first coding (a guess
+// of 8 made lion-head's 2-bpv file 3 dB worse).
+int guess_base_bits(uint64_t budget, uint64_t sr_vertices) {
+  const double per_vertex = 8.0 * double(budget) / double(std::max<uint64_t>(sr_vertices, 1));
+  return per_vertex >= 3 ? 16 : kGuessBudgeted;
+}
+
 constexpr uint64_t kChunkIndex = 10;  // a typical index entry (the fit loop corrects it)
 
 struct CodedStream {
@@ -558,8 +569,10 @@ Result<EncodedMesh> Encoder::run() {
   const bool automatic = o_.base_position_bits == 0;
   // Streams past the file's budget are never used (a PSNR target needs them whole).
   const uint64_t stream_limit = o_.max_bytes ? o_.max_bytes : UINT64_MAX;
-  const int guess = !automatic ? o_.base_position_bits
-                               : (o_.max_bytes || o_.target_psnr > 0 ? kGuessBudgeted : kGuessFull);
+  const int guess = !automatic     ? o_.base_position_bits
+                    : o_.max_bytes ? guess_base_bits(o_.max_bytes, input_h_.total_vertex_count())
+                    : o_.target_psnr > 0 ? kGuessBudgeted
+                                         : kGuessFull;
   SRWAVE_TRY(encode_coefficient_streams(guess, stream_limit));
 
   const auto t = Clock::now();
