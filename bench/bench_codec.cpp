@@ -153,12 +153,19 @@ struct MeshFixture {
   double bpv = 0, psnr = 0;
 };
 
-const MeshFixture& mesh_fixture() {
-  static const MeshFixture f = [] {
+// The file of the default options, or (unit_tangent_weight) with the tangential components
+// weighted like the normal ones, as before container version 3.
+const MeshFixture& mesh_fixture(bool unit_tangent_weight = false) {
+  static std::map<bool, MeshFixture> fixtures;
+  auto it = fixtures.find(unit_tangent_weight);
+  if (it != fixtures.end()) return it->second;
+  const MeshFixture f = [&] {
     const bench::BenchMesh& mesh = sr_mesh();
     MeshFixture x;
     x.sr_vertices = mesh.hierarchy.total_vertex_count();
-    auto e = encode_mesh(mesh.hierarchy, mesh.positions, mesh_encode_options());
+    EncodeOptions o = mesh_encode_options();
+    if (unit_tangent_weight) o.tangent_weight = 1;
+    auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
     if (!e) {
       std::fprintf(stderr, "encode_mesh: %s\n", e.error().message.c_str());
       std::exit(1);
@@ -168,7 +175,7 @@ const MeshFixture& mesh_fixture() {
     x.psnr = psnr(e->reconstruction, e->sr_positions);
     return x;
   }();
-  return f;
+  return fixtures.emplace(unit_tangent_weight, f).first->second;
 }
 
 void set_mesh_counters(benchmark::State& state, const MeshFixture& f) {
@@ -239,8 +246,8 @@ void BM_EncodeMeshNoReconstruction(benchmark::State& state) {
 }
 BENCHMARK(BM_EncodeMeshNoReconstruction)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
 
-void BM_DecodeMesh(benchmark::State& state) {
-  const MeshFixture& f = mesh_fixture();
+void decode_mesh_benchmark(benchmark::State& state, bool unit_tangent_weight) {
+  const MeshFixture& f = mesh_fixture(unit_tangent_weight);
   const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(f.file.data()),
                                        f.file.size());
   DecodeOptions o;
@@ -267,7 +274,16 @@ void BM_DecodeMesh(benchmark::State& state) {
   state.counters["ms_entropy_synthesis"] =
       benchmark::Counter(1e3 * (entropy + synthesis), per_decode);
 }
+void BM_DecodeMesh(benchmark::State& state) {
+  decode_mesh_benchmark(state, false);
+}
 BENCHMARK(BM_DecodeMesh)->Unit(benchmark::kMillisecond);
+// The same budget coded with --tangent-weight 1: what the default's tangent weight costs the
+// decoder on this mesh, whose displacement is along z (tangential on most of it).
+void BM_DecodeMeshUnitTangentWeight(benchmark::State& state) {
+  decode_mesh_benchmark(state, true);
+}
+BENCHMARK(BM_DecodeMeshUnitTangentWeight)->Unit(benchmark::kMillisecond);
 
 // ---- Peer: Draco on the same SR mesh ----
 
@@ -352,6 +368,12 @@ class RatioReporter : public benchmark::ConsoleReporter {
       std::printf(
           "decode_mesh, entropy decoding + synthesis: %.2f M SR vertices/s (target >= 10)\n",
           core * 1e-6);
+    const double unit = rate("BM_DecodeMeshUnitTangentWeight#entropy_synthesis");
+    if (unit > 0)
+      std::printf(
+          "decode_mesh of the --tangent-weight 1 file, entropy decoding + synthesis: %.2f M SR "
+          "vertices/s\n",
+          unit * 1e-6);
     for (const char* bits : {"0", "12"})
       for (bool reconstruct : {true, false}) {
         const std::string variant =

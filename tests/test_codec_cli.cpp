@@ -73,6 +73,29 @@ TEST(CodecCli, EncodeDecodeInfoRoundTrip) {
   EXPECT_NE(text.out.find("truncation points"), std::string::npos);
 }
 
+// --tangent-weight reaches the file (info reports it; 1 codes the tangential components like the
+// normal ones, a larger whole stream); values outside [1/1024, 1] are usage errors.
+TEST(CodecCli, TangentWeightOption) {
+  const std::string dir = testing::temp_dir();
+  for (const char* tau : {"1", "0.25"}) {
+    const std::string srw = dir + "/t" + tau + ".srw";
+    auto enc = run_cli({"encode", sr_sample(), "-o", srw, "--tangent-weight", tau, "--json"});
+    ASSERT_EQ(enc.exit_code, 0) << enc.err;
+    EXPECT_EQ(nlohmann::json::parse(enc.out)["tangent_weight"].get<double>(), std::stod(tau));
+    auto info = run_cli({"info", srw, "--json"});
+    ASSERT_EQ(info.exit_code, 0) << info.err;
+    const auto i = nlohmann::json::parse(info.out);
+    EXPECT_EQ(i["tangent_weight"].get<double>(), std::stod(tau));
+    EXPECT_EQ(i["format_version"], 3);
+  }
+  EXPECT_GT(slurp(dir + "/t1.srw").size(), slurp(dir + "/t0.25.srw").size());
+  for (const char* bad : {"0", "2", "-0.5", "nan"})
+    EXPECT_EQ(run_cli({"encode", sr_sample(), "-o", dir + "/bad.srw", "--tangent-weight", bad})
+                  .exit_code,
+              2)
+        << bad;
+}
+
 // --no-psnr skips the reconstruction only: the same file, no PSNR reported.
 TEST(CodecCli, NoPsnrWritesTheSameFile) {
   const std::string dir = testing::temp_dir();
