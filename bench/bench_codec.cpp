@@ -10,7 +10,10 @@
 // by default, and without it: EncodeOptions::reconstruct = false), then decode_mesh of that file
 // (entropy decoding, synthesis and the parsing before them: Draco base, hierarchy, segmentation,
 // patch stencils). Draco: draco_encode of the finest SR mesh as a TriMesh (Edgebreaker, speed 0)
-// at 14 and 11 position bits; only draco_decode is timed.
+// at 14 and 11 position bits; only draco_decode is timed. BM_DecodeMeshUnitTangentWeight decodes
+// the same budget coded with tangent weight 1 (what the default of 1/8 costs the decoder here);
+// BM_DecodeRemeshed a real remeshed sample (armadillo, 5 levels, 631 810 SR vertices) at 4 bits
+// per input vertex (the bpv of docs/rd.md) and per SR vertex.
 //
 // Items are SR vertices (so items/s = SR vertices per CPU second). After the runs the binary
 // prints, from wall-clock medians (the decoder's phase timers are wall clock), the mesh
@@ -38,6 +41,7 @@
 #include "srwave/hierarchy.h"
 #include "srwave/mesh_codec.h"
 #include "srwave/mesh_io.h"
+#include "srwave/remesh.h"
 #include "srwave/wavelet.h"
 
 namespace {
@@ -285,6 +289,75 @@ void BM_DecodeMeshUnitTangentWeight(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeMeshUnitTangentWeight)->Unit(benchmark::kMillisecond);
 
+// ---- A real remeshed sample: armadillo, `srwave remesh --levels 5` ----
+
+// The CGAL armadillo (26002 vertices) remeshed with the default options and 5 levels: 631 810 SR
+// vertices, the normal-mesh-like input the codec is made for (the bench mesh above has its
+// displacement along z). Arg: the budget, 4 bits per *input* vertex (0; the bpv of docs/rd.md)
+// or per SR vertex (1). Remeshing takes several seconds, once, untimed.
+struct RemeshedFixture {
+  uint64_t sr_vertices = 0;
+  std::string file;
+};
+
+const RemeshedFixture& remeshed_fixture(int per_sr_vertex) {
+  static std::map<int, RemeshedFixture> fixtures;
+  static const RemeshResult mesh = [] {
+    auto input = read_mesh(std::string(SRWAVE_SAMPLE_MESHES) + "/armadillo.off");
+    RemeshOptions o;
+    o.levels = 5;
+    o.evaluate = false;
+    auto r = input ? remesh(*input, o, "armadillo.off") : Result<RemeshResult>(input.error());
+    if (!r) {
+      std::fprintf(stderr, "remesh: %s\n", r.error().message.c_str());
+      std::exit(1);
+    }
+    return std::move(r.value());
+  }();
+  static const uint32_t input_vertices = mesh.report.input_vertices;
+  auto it = fixtures.find(per_sr_vertex);
+  if (it != fixtures.end()) return it->second;
+  RemeshedFixture f;
+  f.sr_vertices = mesh.hierarchy.total_vertex_count();
+  EncodeOptions o;
+  o.max_bytes = kTargetBpv * (per_sr_vertex ? f.sr_vertices : input_vertices) / 8;
+  o.reference_vertex_count = input_vertices;
+  o.threads = 1;
+  auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
+  if (!e) {
+    std::fprintf(stderr, "encode_mesh: %s\n", e.error().message.c_str());
+    std::exit(1);
+  }
+  f.file = std::move(e->file);
+  return fixtures.emplace(per_sr_vertex, std::move(f)).first->second;
+}
+
+void BM_DecodeRemeshed(benchmark::State& state) {
+  const RemeshedFixture& f = remeshed_fixture(static_cast<int>(state.range(0)));
+  const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(f.file.data()),
+                                       f.file.size());
+  DecodeOptions o;
+  o.threads = 1;
+  double entropy = 0, synthesis = 0;
+  for (auto _ : state) {
+    auto d = decode_mesh(bytes, o, "bench");
+    if (!d || d->positions.size() != f.sr_vertices) {
+      state.SkipWithError("decode failed");
+      break;
+    }
+    entropy += d->seconds.entropy;
+    synthesis += d->seconds.synthesis;
+    benchmark::DoNotOptimize(d->positions.data());
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * f.sr_vertices));
+  state.counters["sr_vertices"] = static_cast<double>(f.sr_vertices);
+  state.counters["bytes"] = static_cast<double>(f.file.size());
+  const auto per_decode = benchmark::Counter::kAvgIterations;
+  state.counters["ms_entropy_synthesis"] =
+      benchmark::Counter(1e3 * (entropy + synthesis), per_decode);
+}
+BENCHMARK(BM_DecodeRemeshed)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 // ---- Peer: Draco on the same SR mesh ----
 
 struct DracoStream {
@@ -368,6 +441,14 @@ class RatioReporter : public benchmark::ConsoleReporter {
       std::printf(
           "decode_mesh, entropy decoding + synthesis: %.2f M SR vertices/s (target >= 10)\n",
           core * 1e-6);
+    for (const char* arg : {"0", "1"}) {
+      const double r = rate(std::string("BM_DecodeRemeshed/") + arg + "#entropy_synthesis");
+      if (r > 0)
+        std::printf(
+            "decode_mesh of armadillo remeshed (5 levels) at 4 bits per %s vertex, entropy "
+            "decoding + synthesis: %.2f M SR vertices/s\n",
+            arg[0] == '0' ? "input" : "SR", r * 1e-6);
+    }
     const double unit = rate("BM_DecodeMeshUnitTangentWeight#entropy_synthesis");
     if (unit > 0)
       std::printf(
