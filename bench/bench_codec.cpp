@@ -250,16 +250,16 @@ void BM_EncodeMeshNoReconstruction(benchmark::State& state) {
 }
 BENCHMARK(BM_EncodeMeshNoReconstruction)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
 
-void decode_mesh_benchmark(benchmark::State& state, bool unit_tangent_weight) {
-  const MeshFixture& f = mesh_fixture(unit_tangent_weight);
-  const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(f.file.data()),
-                                       f.file.size());
+// Decodes `file` once per iteration (one thread): SR vertices as items, and where the time goes
+// (wall milliseconds per decode).
+void time_decodes(benchmark::State& state, const std::string& file, uint64_t sr_vertices) {
+  const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(file.data()), file.size());
   DecodeOptions o;
   o.threads = 1;
   double parse = 0, entropy = 0, synthesis = 0;
   for (auto _ : state) {
     auto d = decode_mesh(bytes, o, "bench");
-    if (!d || d->positions.size() != f.sr_vertices) {
+    if (!d || d->positions.size() != sr_vertices) {
       state.SkipWithError("decode failed");
       break;
     }
@@ -268,8 +268,9 @@ void decode_mesh_benchmark(benchmark::State& state, bool unit_tangent_weight) {
     synthesis += d->seconds.synthesis;
     benchmark::DoNotOptimize(d->positions.data());
   }
-  set_mesh_counters(state, f);
-  // Where the time goes (wall milliseconds per decode).
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sr_vertices));
+  state.counters["sr_vertices"] = static_cast<double>(sr_vertices);
+  state.counters["bytes"] = static_cast<double>(file.size());
   const auto per_decode = benchmark::Counter::kAvgIterations;
   state.counters["ms_parse"] = benchmark::Counter(1e3 * parse, per_decode);
   state.counters["ms_entropy"] = benchmark::Counter(1e3 * entropy, per_decode);
@@ -277,6 +278,13 @@ void decode_mesh_benchmark(benchmark::State& state, bool unit_tangent_weight) {
   // The part the 10 M SR vertices/s target is about (the reporter turns it into a rate).
   state.counters["ms_entropy_synthesis"] =
       benchmark::Counter(1e3 * (entropy + synthesis), per_decode);
+}
+
+void decode_mesh_benchmark(benchmark::State& state, bool unit_tangent_weight) {
+  const MeshFixture& f = mesh_fixture(unit_tangent_weight);
+  time_decodes(state, f.file, f.sr_vertices);
+  state.counters["bpv"] = f.bpv;
+  state.counters["psnr"] = f.psnr;
 }
 void BM_DecodeMesh(benchmark::State& state) {
   decode_mesh_benchmark(state, false);
@@ -334,27 +342,7 @@ const RemeshedFixture& remeshed_fixture(int per_sr_vertex) {
 
 void BM_DecodeRemeshed(benchmark::State& state) {
   const RemeshedFixture& f = remeshed_fixture(static_cast<int>(state.range(0)));
-  const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(f.file.data()),
-                                       f.file.size());
-  DecodeOptions o;
-  o.threads = 1;
-  double entropy = 0, synthesis = 0;
-  for (auto _ : state) {
-    auto d = decode_mesh(bytes, o, "bench");
-    if (!d || d->positions.size() != f.sr_vertices) {
-      state.SkipWithError("decode failed");
-      break;
-    }
-    entropy += d->seconds.entropy;
-    synthesis += d->seconds.synthesis;
-    benchmark::DoNotOptimize(d->positions.data());
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * f.sr_vertices));
-  state.counters["sr_vertices"] = static_cast<double>(f.sr_vertices);
-  state.counters["bytes"] = static_cast<double>(f.file.size());
-  const auto per_decode = benchmark::Counter::kAvgIterations;
-  state.counters["ms_entropy_synthesis"] =
-      benchmark::Counter(1e3 * (entropy + synthesis), per_decode);
+  time_decodes(state, f.file, f.sr_vertices);
 }
 BENCHMARK(BM_DecodeRemeshed)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 

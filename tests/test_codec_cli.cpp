@@ -90,9 +90,9 @@ TEST(CodecCli, TangentWeightOption) {
   }
   EXPECT_GT(slurp(dir + "/t1.srw").size(), slurp(dir + "/t0.25.srw").size());
   for (const char* bad : {"0", "2", "-0.5", "nan"})
-    EXPECT_EQ(run_cli({"encode", sr_sample(), "-o", dir + "/bad.srw", "--tangent-weight", bad})
-                  .exit_code,
-              2)
+    EXPECT_EQ(
+        run_cli({"encode", sr_sample(), "-o", dir + "/bad.srw", "--tangent-weight", bad}).exit_code,
+        2)
         << bad;
 }
 
