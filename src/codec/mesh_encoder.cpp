@@ -549,7 +549,7 @@ Result<uint64_t> Encoder::psnr_budget(EncodedMesh* out) {
   if (best < o_.target_psnr)
     return make_error(ErrorCode::kInvalidArgument,
                       fmt::format("a PSNR of {:.2f} dB is above the {:.2f} dB the quantisation "
-                                  "floor allows (raise --quantization-bits)",
+                                  "floor allows (raise --quantization-bits or --tangent-weight)",
                                   o_.target_psnr, best));
   uint64_t lo = 0, hi = full->size();
   while (hi - lo > std::max<uint64_t>(16, hi / 256)) {
