@@ -14,6 +14,7 @@
 #include "srwave/checksum.h"
 #include "srwave/container.h"
 #include "srwave/mesh_codec.h"
+#include "srwave/metrics.h"
 #include "srwave/shapes.h"
 
 namespace srwave {
@@ -113,6 +114,27 @@ TEST(MeshCodec, FullRateIsWithinTheQuantisationFloor) {
   // The default codes the tangential components coarser: a smaller whole stream.
   EXPECT_LT(full_encoding().tangent_weight, 1.0);
   EXPECT_LT(full_encoding().file.size(), e1->file.size());
+}
+
+// What the tangent weight is for: at the same budget the default (1/8) decodes closer to the
+// SR mesh's surface than weight 1, whose bytes also go to sliding vertices within the surface.
+TEST(MeshCodec, TangentWeightLowersTheSurfaceErrorAtEqualBytes) {
+  const TriMesh reference = finest_mesh(sample().hierarchy, sample().positions);
+  for (uint64_t budget : {uint64_t{3000}, uint64_t{8000}}) {
+    double surface_psnr[2] = {0, 0};
+    for (int k = 0; k < 2; ++k) {
+      EncodeOptions o;
+      o.max_bytes = budget;
+      if (k == 1) o.tangent_weight = 1;
+      auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+      ASSERT_TRUE(e.ok()) << e.error().message;
+      auto d = surface_distance(reference, finest_mesh(e->hierarchy, e->reconstruction),
+                                {.samples = 200000});
+      ASSERT_TRUE(d.ok()) << d.error().message;
+      surface_psnr[k] = d->psnr_db;
+    }
+    EXPECT_GT(surface_psnr[0], surface_psnr[1] + 1.0) << budget;  // measured: +2.7, +5.2 dB
+  }
 }
 
 TEST(MeshCodec, BudgetedFileDecodesToTheEncodersReconstruction) {
