@@ -177,10 +177,11 @@ TEST(CoefficientTree, ParentsAreOddVerticesOneLevelCoarser) {
   }
 }
 
+// Both codings: version 3's (tangential pair decisions) and version 2's, still decoded.
 TEST(BitplaneCoder, RoundTripIsExactAtFullRate) {
   const Sample s = make_sample(1, 3, 0.01);
-  for (double rounding : {0.0, 0.5}) {
-    const QuantizerOptions q{.step = 1e-4, .rounding = rounding};
+  for (auto [rounding, v3] : {std::pair{0.0, true}, std::pair{0.5, true}, std::pair{0.0, false}}) {
+    const QuantizerOptions q{.step = 1e-4, .rounding = rounding, .version3_coding = v3};
     auto enc = encode_coefficients(s.tree, s.coefficients, q);
     ASSERT_TRUE(enc.ok()) << enc.error().message;
     auto dec = decode_coefficients(s.tree, enc->bytes, q);
@@ -215,37 +216,52 @@ TEST(BitplaneCoder, IsDeterministic) {
   EXPECT_EQ(a->bytes, b->bytes);
 }
 
+// The tangential pair decision of version 3 codes the same bits in fewer decisions: a
+// different stream, never a longer one by more than a few bytes on this sample, which has as
+// much tangential as normal energy.
+TEST(BitplaneCoder, VersionsCodeTheSameBitsDifferently) {
+  const Sample s = make_sample(1, 3, 0.01);
+  auto v3 = encode_coefficients(s.tree, s.coefficients, {.step = 1e-4});
+  auto v2 = encode_coefficients(s.tree, s.coefficients, {.step = 1e-4, .version3_coding = false});
+  ASSERT_TRUE(v3.ok() && v2.ok());
+  EXPECT_NE(v3->bytes, v2->bytes);
+  EXPECT_LE(v3->bytes.size(), v2->bytes.size() * 102 / 100);
+  EXPECT_EQ(v3->truncation_points.back().distortion, v2->truncation_points.back().distortion);
+}
+
 TEST(BitplaneCoder, EveryPrefixIsACoarserQuantisation) {
   const Sample s = make_sample(0, 3, 0.02);
-  const QuantizerOptions q{.step = 1e-3};
-  auto enc = encode_coefficients(s.tree, s.coefficients, q);
-  ASSERT_TRUE(enc.ok());
-  const std::vector<uint8_t>& bytes = enc->bytes;
-  ASSERT_GT(bytes.size(), 100u);
-  RecordProperty("stream_bytes", static_cast<int>(bytes.size()));
-  double previous = enc->initial_distortion;
-  std::vector<int32_t> previous_q(3 * s.tree.size(), 0);
-  for (size_t len = 0; len <= bytes.size(); ++len) {
-    auto dec = decode_coefficients(s.tree, std::span(bytes).first(len), q);
-    ASSERT_TRUE(dec.ok()) << len;
-    EXPECT_FALSE(dec->corrupt);
-    if (len == bytes.size()) {
-      EXPECT_TRUE(dec->complete);
+  for (bool v3 : {true, false}) {
+    const QuantizerOptions q{.step = 1e-3, .version3_coding = v3};
+    auto enc = encode_coefficients(s.tree, s.coefficients, q);
+    ASSERT_TRUE(enc.ok());
+    const std::vector<uint8_t>& bytes = enc->bytes;
+    ASSERT_GT(bytes.size(), 100u);
+    RecordProperty("stream_bytes", static_cast<int>(bytes.size()));
+    double previous = enc->initial_distortion;
+    std::vector<int32_t> previous_q(3 * s.tree.size(), 0);
+    for (size_t len = 0; len <= bytes.size(); ++len) {
+      auto dec = decode_coefficients(s.tree, std::span(bytes).first(len), q);
+      ASSERT_TRUE(dec.ok()) << len;
+      EXPECT_FALSE(dec->corrupt);
+      if (len == bytes.size()) {
+        EXPECT_TRUE(dec->complete);
+      }
+      const double err = squared_error(dec->coefficients, s.coefficients);
+      // The tolerance (0.1 dB): a refinement bit may move one midpoint away from x.
+      EXPECT_LE(err, previous * 1.0233) << "prefix " << len;
+      EXPECT_LE(err, enc->initial_distortion * (1 + 1e-12));
+      previous = std::min(previous, err);
+      // Nested: the known bits of a longer prefix extend those of a shorter one.
+      for (size_t k = 0; k < previous_q.size(); ++k) {
+        const int32_t a = previous_q[k], b = dec->quantized[k];
+        if (a == 0) continue;
+        ASSERT_TRUE((a > 0) == (b > 0)) << len << " " << k;
+        const uint32_t ua = std::abs(a), ub = std::abs(b);
+        ASSERT_EQ(ub & ~((uint32_t{1} << std::countr_zero(ua)) - 1), ua) << len << " " << k;
+      }
+      previous_q = dec->quantized;
     }
-    const double err = squared_error(dec->coefficients, s.coefficients);
-    // The tolerance (0.1 dB): a refinement bit may move one midpoint away from x.
-    EXPECT_LE(err, previous * 1.0233) << "prefix " << len;
-    EXPECT_LE(err, enc->initial_distortion * (1 + 1e-12));
-    previous = std::min(previous, err);
-    // Nested: the known bits of a longer prefix extend those of a shorter one.
-    for (size_t k = 0; k < previous_q.size(); ++k) {
-      const int32_t a = previous_q[k], b = dec->quantized[k];
-      if (a == 0) continue;
-      ASSERT_TRUE((a > 0) == (b > 0)) << len << " " << k;
-      const uint32_t ua = std::abs(a), ub = std::abs(b);
-      ASSERT_EQ(ub & ~((uint32_t{1} << std::countr_zero(ua)) - 1), ua) << len << " " << k;
-    }
-    previous_q = dec->quantized;
   }
 }
 

@@ -48,6 +48,9 @@ std::vector<Vec3d> local_coefficients(const SrHierarchy& hierarchy,
 struct QuantizerOptions {
   double step = 0;      // q > 0
   double rounding = 0;  // m = floor(|x| / q + rounding): 0 toward zero (dead zone), 0.5 nearest
+  // How the stream is coded (not the quantiser itself, but both sides need it): true, since .srw
+  // version 3, with the tangential pair decision of docs/codec.md; false for version 2 files.
+  bool version3_coding = true;
 };
 
 enum class PassKind : uint8_t { kHeader = 0, kSignificance = 1, kRefinement = 2 };

@@ -94,6 +94,13 @@ struct EncoderIo {
     return bit;
   }
   template <class Tag>
+  bool code_tangential(BitModel& m, uint32_t entry, int plane, Tag) {
+    const uint32_t b = 3 * entry;
+    const bool bit = ((value[b + 1] | value[b + 2]) >> plane) & 1;
+    coder.encode(bit, m);
+    return bit;
+  }
+  template <class Tag>
   bool code_sign(BitModel& m, uint32_t idx, Tag) {
     const bool negative = component(idx) < 0;
     coder.encode(negative, m);
@@ -160,13 +167,18 @@ struct DecoderIo {
     return bit(m, tag);
   }
   template <class Tag>
+  bool code_tangential(BitModel& m, uint32_t, int, Tag tag) {
+    return bit(m, tag);
+  }
+  template <class Tag>
   bool code_sign(BitModel& m, uint32_t, Tag tag) {
     return bit(m, tag);
   }
-  // An entry takes at most 7 decisions (the entry's, then a significance and a sign decision
-  // per component) and a decision at most 2 bytes: entries whose bytes are all there, counted
-  // from here on, decode with decode_fast alone (pos + 2 <= size before each decision).
-  static constexpr uint64_t kEntryBytes = 7 * 2;
+  // An entry takes at most 8 decisions (the entry's, the tangential pair's, a significance and
+  // a sign decision per component) and a decision at most 2 bytes: entries whose bytes are all
+  // there, counted from here on, decode with decode_fast alone (pos + 2 <= size before each
+  // decision).
+  static constexpr uint64_t kEntryBytes = 8 * 2;
   uint64_t unchecked_entries() const { return pos < size ? (size - pos) / kEntryBytes : 0; }
   bool stopped() const { return stop; }
   void significant(uint32_t, int) {}
@@ -242,7 +254,7 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
 
   state.reset(tree.size());
   auto contexts = std::make_unique<Contexts>();
-  const PassContext x{tree, *layout, level_planes, state, *contexts};
+  const PassContext x{tree, *layout, level_planes, state, *contexts, quantizer.version3_coding};
   DecoderIo io(coder);
   for (int p = planes - 1; p >= 0; --p) {
     if (!significance_pass(io, x, p, out.stop)) {
@@ -327,6 +339,7 @@ struct StreamEncoder::State {
   Contexts contexts;
   EncodedCoefficients out;
   double q2 = 0, left = 0;
+  bool version3_coding = true;
   int next = -1;
 
   void record(int plane, PassKind pass) {
@@ -394,6 +407,7 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
     }
   }
   st.q2 = quantizer.step * quantizer.step;
+  st.version3_coding = quantizer.version3_coding;
   out.initial_distortion = initial * st.q2;
   for (int j = 1; j <= st.layout.max_level; ++j) {
     if (!st.layout.present[j]) continue;
@@ -414,7 +428,8 @@ void StreamEncoder::code_plane() {
   State& st = *s_;
   const int p = st.next;
   if (p < 0) return;
-  const PassContext x{*st.tree, st.layout, st.out.level_planes, st.plane_state, st.contexts};
+  const PassContext x{*st.tree,       st.layout,   st.out.level_planes,
+                      st.plane_state, st.contexts, st.version3_coding};
   uint32_t stop = 0;
   significance_pass(st.io, x, p, stop);
   st.record(p, PassKind::kSignificance);

@@ -26,6 +26,9 @@ inline constexpr int kOtherStates = 3;   // 0, 1, 2 other components of the entr
 
 struct Contexts {
   BitModel vertex[kParentStates * kLevelBuckets * kPlaneBuckets];
+  // "The tangent or the bitangent becomes significant" (version 3): parent's tangential state
+  // (the more significant of its two) x normal significant (no, yes) x level x plane bucket.
+  BitModel tangential[kParentStates * 2 * kLevelBuckets * kPlaneBuckets];
   BitModel significance[3 * kParentStates * kOtherStates * kLevelBuckets * kPlaneBuckets];
   BitModel sign[3 * 3];
   BitModel refinement[3 * 2];
@@ -96,6 +99,7 @@ struct PassContext {
   const std::vector<uint8_t>& level_planes;  // per level
   PlaneState& state;
   Contexts& contexts;
+  bool tangential_pairs = true;  // QuantizerOptions::version3_coding
 };
 
 // Parent state from the parent's significance plane sp (of one component, or of the entry
@@ -103,6 +107,14 @@ struct PassContext {
 inline int parent_state(uint8_t sp, int plane) {
   if (sp == kInsignificant) return 1;
   return sp <= plane + 1 ? 2 : 3;
+}
+
+// The significance plane of the more significant of a parent's tangent and bitangent (the
+// guards' kNoParentPlane when there is no parent).
+inline uint8_t tangential_plane(uint8_t tangent, uint8_t bitangent) {
+  if (tangent == kInsignificant) return bitangent;
+  if (bitangent == kInsignificant) return tangent;
+  return std::max(tangent, bitangent);
 }
 
 // The first entry in [i, end) with something significant (entry_plane not kInsignificant),
@@ -162,14 +174,16 @@ template <class Io>
   const uint8_t* const parent_neg = neg - 3;
   Contexts& ctx = x.contexts;
   const int max_level = x.layout.max_level;
+  const bool pairs = x.tangential_pairs;
   // Per significance plane of a parent, for this plane: the offset of its parent_state()'s
   // models (state 0 for no parent), entry decision and component c's: a load instead of two
   // compares and the index arithmetic.
   constexpr int kBuckets = kLevelBuckets * kPlaneBuckets;  // models per (state, ...) context
-  uint16_t entry_offset_of[256], component_offset_of[3][256];
+  uint16_t entry_offset_of[256], tangential_offset_of[256], component_offset_of[3][256];
   for (int sp = 0; sp < 256; ++sp) {
     const int ps = sp == kNoParentPlane ? 0 : parent_state(static_cast<uint8_t>(sp), plane);
     entry_offset_of[sp] = static_cast<uint16_t>(ps * kBuckets);
+    tangential_offset_of[sp] = static_cast<uint16_t>(ps * 2 * kBuckets);
     for (int c = 0; c < 3; ++c)
       component_offset_of[c][sp] =
           static_cast<uint16_t>((c * kParentStates + ps) * kOtherStates * kBuckets);
@@ -181,6 +195,7 @@ template <class Io>
     const int pb = std::min(top - 1 - plane, kPlaneBuckets - 1);
     BitModel* const vertex_models = ctx.vertex + lb * kPlaneBuckets + pb;
     BitModel* const significance_models = ctx.significance + lb * kPlaneBuckets + pb;
+    BitModel* const tangential_models = ctx.tangential + lb * kPlaneBuckets + pb;
     // Entry i; false when the bit source stopped.
     auto entry = [&](auto checked, uint32_t i) -> bool {
       constexpr bool kChecked = decltype(checked)::value;
@@ -201,17 +216,35 @@ template <class Io>
         count = (sp[0] != kInsignificant) + (sp[1] != kInsignificant) + (sp[2] != kInsignificant);
         if (count == 3) return true;
       }
+      // pair_pending: the tangential pair's decision said yes and the tangent has not become
+      // significant, so the bitangent is implied.
+      bool pair_pending = false;
       for (int c = 0; c < 3; ++c) {
         if (sp[c] != kInsignificant) continue;
         const uint8_t parent_sp = parent_sig[3 * p + c];
+        if (pairs && c == 1 && sp[2] == kInsignificant) {
+          // Tangent and bitangent both insignificant: one decision for the pair first (with the
+          // tangent weight they often stay so for several planes after the normal). Implied
+          // when the entry's decision said yes and the normal said no.
+          if (!(implied && count == 0)) {
+            const uint8_t pair_sp = tangential_plane(parent_sp, parent_sig[3 * p + 2]);
+            BitModel& m = tangential_models[tangential_offset_of[pair_sp] +
+                                            (sp[0] != kInsignificant) * kBuckets];
+            const bool pair = io.code_tangential(m, i, plane, checked);
+            if (kChecked && io.stopped()) return stop = base + c, false;
+            if (!pair) break;
+            pair_pending = true;
+          }
+        }
         bool bit = true;
-        if (!(implied && c == 2 && count == 0)) {
+        if (!(c == 2 && ((implied && count == 0) || pair_pending))) {
           const int others = std::min(count, kOtherStates - 1);
           BitModel& m = significance_models[component_offset_of[c][parent_sp] + others * kBuckets];
           bit = io.code(m, base + c, plane, checked);
           if (kChecked && io.stopped()) return stop = base + c, false;
         }
         if (!bit) continue;
+        pair_pending = false;
         // Sign context: the parent's sign where the parent's component is significant.
         const int sign_state = parent_sp < kNoParentPlane ? 1 + parent_neg[3 * p + c] : 0;
         const bool negative = io.code_sign(ctx.sign[c * 3 + sign_state], base + c, checked);
