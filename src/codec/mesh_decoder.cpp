@@ -150,12 +150,11 @@ Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o
   auto t = Clock::now();
   std::vector<std::span<const uint8_t>> spans(bytes.begin(), bytes.end());
   const srwave::detail::FreshArray<Vec3d> local(h.total_vertex_count());  // zeros
-  auto decoded =
-      decode_streams(streams, spans,
-                     {.step = model->header.step,
-                      .rounding = model->header.rounding,
-                      .version3_coding = layout->view.version >= 3},
-                     local.span());
+  auto decoded = decode_streams(streams, spans,
+                                {.step = model->header.step,
+                                 .rounding = model->header.rounding,
+                                 .version3_coding = layout->view.version >= 3},
+                                local.span());
   if (!decoded) return make_error(ErrorCode::kCorrupt, name + ": " + decoded.error().message);
   out.seconds.entropy = seconds_since(t);
 
