@@ -136,6 +136,8 @@ class Encoder {
   bool closed_loop_positions_ = false;  // positions_ holds the closed loop's reconstruction
   std::vector<double> weights_;
   std::vector<Vec3d> component_weights_;  // per level: weights_ times (1, τ, τ)
+  // τ as the file stores it (f32): the encoder uses that value, as the decoder will.
+  double tangent_weight_ = static_cast<float>(o_.tangent_weight);
   double step_ = 0, diagonal_ = 0;
   std::vector<StreamLayout> layouts_;
   std::vector<CodedStream> streams_;
@@ -234,8 +236,7 @@ void Encoder::prepare_coefficients() {
   weights_.clear();
   for (int j = 1; j <= levels; ++j)
     weights_.push_back(static_cast<float>(std::sqrt(butterfly_synthesis_gain(levels - j))));
-  // The file stores τ as f32: the encoder uses that value, as the decoder will.
-  component_weights_ = component_weights(weights_, static_cast<float>(o_.tangent_weight));
+  component_weights_ = component_weights(weights_, tangent_weight_);
   step_ = diagonal_ / std::ldexp(1.0, o_.quantization_bits);
   closed_loop();
   seconds_.analyze += seconds_since(t);
@@ -253,9 +254,7 @@ void Encoder::closed_loop() {
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), positions_.begin());
   CodecFrames frames(h, transform_);
   const double q = step_;
-  std::vector<Vec3d> inverse_weights;  // once per level, not per vertex (as reconstruct_positions)
-  for (const Vec3d& w : component_weights_)
-    inverse_weights.push_back({1.0 / w.x, 1.0 / w.y, 1.0 / w.z});
+  const std::vector<Vec3d> inverse_weights = inverse_component_weights(component_weights_);
   reconstruct_levels(
       h, transform_.stencils, frames, positions_,
       [&](int j, uint32_t v, const LocalFrame& f) {
@@ -523,7 +522,7 @@ void Encoder::write_fixed_chunks() {
   header.reference_vertex_count =
       o_.reference_vertex_count ? o_.reference_vertex_count : h.total_vertex_count();
   for (double w : weights_) header.level_weights.push_back(static_cast<float>(w));
-  header.tangent_weight = static_cast<float>(o_.tangent_weight);
+  header.tangent_weight = static_cast<float>(tangent_weight_);
   header_ = write_codec_header(header);
   segmentation_bytes_ = write_segmentation({segmentation_.patch_count(), segmentation_.clusters,
                                             segmentation_.patch_cluster, segmentation_.face_patch},
@@ -604,7 +603,7 @@ Result<EncodedMesh> Encoder::run() {
   out.segmentation_level = segmentation_.level;
   out.step = step_;
   out.level_weights = weights_;
-  out.tangent_weight = static_cast<float>(o_.tangent_weight);
+  out.tangent_weight = tangent_weight_;
   seconds_.total = seconds_since(start);
   out.seconds = seconds_;
   return out;

@@ -137,6 +137,12 @@ std::vector<Vec3d> component_weights(std::span<const double> level_weights, doub
   return out;
 }
 
+std::vector<Vec3d> inverse_component_weights(std::span<const Vec3d> weights) {
+  std::vector<Vec3d> out;
+  for (const Vec3d& w : weights) out.push_back({1.0 / w.x, 1.0 / w.y, 1.0 / w.z});
+  return out;
+}
+
 std::vector<Vec3d> reconstruct_positions(
     const SrHierarchy& h, const PatchTransform& transform, const Stencils& stencils,
     std::span<const Vec3d> base_positions, std::span<const Vec3d> local,
@@ -152,9 +158,7 @@ std::vector<Vec3d> reconstruct_positions(
   data.resize(h.total_vertex_count());
   std::copy(base_positions.begin(), base_positions.end(), data.begin());
   CodecFrames frames(h, transform);
-  std::vector<Vec3d> inverse(weights.size());
-  for (size_t j = 0; j < weights.size(); ++j)
-    inverse[j] = {1.0 / weights[j].x, 1.0 / weights[j].y, 1.0 / weights[j].z};
+  const std::vector<Vec3d> inverse = inverse_component_weights(weights);
   reconstruct_levels(
       h, stencils, frames, data,
       [&](int j, uint32_t v, const LocalFrame& f) {

@@ -43,6 +43,10 @@ Result<std::vector<StreamDecode>> decode_streams(std::span<const StreamLayout> l
 // The factors of level j's local components (normal, tangent, bitangent), entry j - 1:
 // (w_j, w_j·τ, w_j·τ) from the level weights w_j and the tangent weight τ (docs/codec.md, step 5).
 std::vector<Vec3d> component_weights(std::span<const double> level_weights, double tangent_weight);
+// Their reciprocals, per component: what the reconstruction multiplies by. The encoder's closed
+// loop and reconstruct_positions both use these, so the two compute the same positions bit for
+// bit.
+std::vector<Vec3d> inverse_component_weights(std::span<const Vec3d> weights);
 
 // Positions of every level from the base positions and the weighted local coefficients
 // (`weights[j - 1]`: level j's component_weights), written into the memory of `scratch` when it
