@@ -21,6 +21,8 @@ find_package(TBB REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
 find_package(draco REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(JEMALLOC REQUIRED IMPORTED_TARGET jemalloc)
 
 add_compile_options(-Wall -Wextra)
 if(SRWAVE_WERROR)
@@ -113,11 +115,15 @@ target_link_libraries(srwave_codec PUBLIC srwave_patch srwave_segment srwave_met
 add_library(srwave INTERFACE)
 target_link_libraries(srwave INTERFACE srwave_wavelet srwave_patch srwave_codec srwave_segment srwave_metrics srwave_remesh)
 
+# Linked into every executable (apps/allocator/large_pages.cpp), never into the library.
+add_library(srwave_allocator OBJECT apps/allocator/large_pages.cpp)
+target_link_libraries(srwave_allocator PUBLIC PkgConfig::JEMALLOC)
+
 file(GLOB SRWAVE_CLI_SOURCES CONFIGURE_DEPENDS apps/srwave/*.cpp experiments/*.cpp)
 add_executable(srwave_cli ${SRWAVE_CLI_SOURCES})
 target_include_directories(srwave_cli PRIVATE experiments)
 set_target_properties(srwave_cli PROPERTIES OUTPUT_NAME srwave)
-target_link_libraries(srwave_cli PRIVATE srwave CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(srwave_cli PRIVATE srwave_allocator srwave CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 if(SRWAVE_BUILD_TESTS)
   enable_testing()

@@ -194,11 +194,14 @@ void set_mesh_counters(benchmark::State& state, const MeshFixture& f) {
 // encoding when its first guess is the choice, else the coefficients are coded once more);
 // 12: fixed, one encoding. `reconstruct`: EncodeOptions::reconstruct (false: the file alone, as
 // a caller that only writes it; the same bytes).
-void encode_mesh_benchmark(benchmark::State& state, bool reconstruct) {
+// `threads`: EncodeOptions::threads (the same bytes for any count).
+void encode_mesh_benchmark(benchmark::State& state, bool reconstruct, int base_bits,
+                           int threads = 1) {
   const bench::BenchMesh& mesh = sr_mesh();
   MeshFixture f = mesh_fixture();
   EncodeOptions o = mesh_encode_options();
-  o.base_position_bits = static_cast<int>(state.range(0));
+  o.base_position_bits = base_bits;
+  o.threads = threads;
   o.reconstruct = reconstruct;
   EncodedMesh::Seconds sum;
   std::optional<EncodedMesh> last;
@@ -241,14 +244,21 @@ void encode_mesh_benchmark(benchmark::State& state, bool reconstruct) {
   state.counters["ms_allocate"] = benchmark::Counter(1e3 * sum.allocate, per_encode);
 }
 void BM_EncodeMesh(benchmark::State& state) {
-  encode_mesh_benchmark(state, true);
+  encode_mesh_benchmark(state, true, static_cast<int>(state.range(0)));
 }
 BENCHMARK(BM_EncodeMesh)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
 
 void BM_EncodeMeshNoReconstruction(benchmark::State& state) {
-  encode_mesh_benchmark(state, false);
+  encode_mesh_benchmark(state, false, static_cast<int>(state.range(0)));
 }
 BENCHMARK(BM_EncodeMeshNoReconstruction)->Arg(0)->Arg(12)->Unit(benchmark::kMillisecond);
+
+// The default encode (automatic base bits, with the reconstruction) on `Arg` threads: wall
+// clock, as the worker threads' CPU time is not the calling thread's.
+void BM_EncodeMeshThreads(benchmark::State& state) {
+  encode_mesh_benchmark(state, true, 0, static_cast<int>(state.range(0)));
+}
+BENCHMARK(BM_EncodeMeshThreads)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // Decodes `file` once per iteration (one thread): SR vertices as items, and where the time goes
 // (wall milliseconds per decode).
@@ -454,6 +464,10 @@ class RatioReporter : public benchmark::ConsoleReporter {
                       reconstruct ? "with the reconstruction" : "file only, no reconstruction",
                       encode * 1e-6);
       }
+    const double threaded = rate("BM_EncodeMeshThreads/2");
+    if (threaded > 0)
+      std::printf("encode_mesh (default, 2 threads): %.2f M SR vertices/s (wall; target >= 2)\n",
+                  threaded * 1e-6);
     for (const char* peer : {"BM_DracoDecode/14", "BM_DracoDecode/11"}) {
       const double draco = rate(peer);
       if (draco <= 0) continue;

@@ -11,6 +11,7 @@ packages=(
   libcgal-demo
   gnuplot-nox
   libdraco-dev
+  libjemalloc-dev
 )
 
 missing=()

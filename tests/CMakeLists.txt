@@ -14,7 +14,7 @@ file(GLOB SRWAVE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test
 foreach(source ${SRWAVE_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE srwave_test_support GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE srwave_allocator srwave_test_support GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
 
