@@ -55,17 +55,26 @@ struct BitModel {
   uint16_t seen = 0;  // symbols coded, up to kAdaptSaturated
 
   // Both outcomes computed, then one picked by the bit (no branch on it, and a short chain from
-  // the bit to the next use of the model); a saturated model (nearly all, after the first
-  // symbols) takes the fixed shift without the table.
+  // the bit to the next use of the model). A saturated model (nearly all, after the first
+  // symbols) shifts by the constant, an immediate operand; the count-based shift of a young
+  // model (a shift by a register costs more micro-operations) has its own out-of-line path.
   void update(bool bit) {
-    int shift = kMaxAdaptShift;
     if (seen < kAdaptSaturated) [[unlikely]] {
-      shift = kAdaptShift[seen];
-      ++seen;
+      update_young(bit);
+      return;
     }
-    const uint32_t after_one = p0 - (p0 >> shift);
-    const uint32_t after_zero = p0 + ((kProbabilityOne - p0) >> shift);
-    p0 = static_cast<uint16_t>(bit ? after_one : after_zero);
+    p0 = adapted(p0, bit, kMaxAdaptShift);
+  }
+
+ private:
+  static uint16_t adapted(uint32_t p, bool bit, int shift) {
+    const uint32_t after_one = p - (p >> shift);
+    const uint32_t after_zero = p + ((kProbabilityOne - p) >> shift);
+    return static_cast<uint16_t>(bit ? after_one : after_zero);
+  }
+  [[gnu::noinline]] void update_young(bool bit) {
+    p0 = adapted(p0, bit, kAdaptShift[seen]);
+    ++seen;
   }
 };
 
