@@ -13,7 +13,12 @@
 // at 14 and 11 position bits; only draco_decode is timed. BM_DecodeMeshUnitTangentWeight decodes
 // the same budget coded with tangent weight 1 (what the default of 1/8 costs the decoder here);
 // BM_DecodeRemeshed a real remeshed sample (armadillo, 5 levels, 631 810 SR vertices) at 4 bits
-// per input vertex (the bpv of docs/rd.md) and per SR vertex.
+// per input vertex (the bpv of docs/rd.md) and per SR vertex. BM_EncodeMeshThreads/2 is the
+// default encode on two threads (wall clock; the same bytes).
+//
+// The executable allocates with jemalloc on 2 MiB pages (apps/allocator), so Draco and srwave
+// pay the same for fresh memory; with glibc, Draco's 4 KiB page faults doubled its decode time
+// on the development VM.
 //
 // Items are SR vertices (so items/s = SR vertices per CPU second). After the runs the binary
 // prints, from wall-clock medians (the decoder's phase timers are wall clock), the mesh
