@@ -287,24 +287,25 @@ void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
   const int32_t* const magnitude = state.magnitude;
   const uint32_t n = static_cast<uint32_t>(state.entries);
   // In locals: the stores may alias anything read through a reference.
-  const bool complete = d.status.complete, in_refinement = d.stop_in_refinement;
-  const int stop_plane = d.stop_plane;
+  const bool complete = d.status.complete, in_refinement = d.stop_in_refinement && !complete;
+  const int stop_plane = complete ? -1 : d.stop_plane;  // -1: no component reached a cut
   const uint32_t stop = d.stop;
   const double rounding = quantizer.rounding, step = quantizer.step;
+  // Lowest known plane: 0 when complete; else the cut plane for components the cut pass already
+  // reached, one above for the others. reconstruct()'s half interval 0.5 * 2^known for each,
+  // computed once (the same value, so the same sums).
+  const double half_reached = complete ? 0.5 : 0.5 * static_cast<double>(int64_t{1} << stop_plane);
+  const double half_above =
+      complete ? 0.5 : 0.5 * static_cast<double>(int64_t{1} << (stop_plane + 1));
   for (uint32_t i = skip_insignificant(entry_plane, 0, n); i < n;
        i = skip_insignificant(entry_plane, i + 1, n)) {
     for (int c = 0; c < 3; ++c) {
       const uint32_t idx = 3 * i + c;
       const uint8_t sp = sig[idx];
       if (sp == kInsignificant) continue;
-      // Lowest known plane: 0 when complete; else the cut plane for components the cut pass
-      // already reached, one above for the others.
-      int known = 0;
-      if (!complete) {
-        const bool reached = sp == stop_plane || (in_refinement && idx < stop);
-        known = reached ? stop_plane : stop_plane + 1;
-      }
-      const double r = reconstruct(magnitude[idx], known, rounding) * step;
+      const bool reached = sp == stop_plane || (in_refinement && idx < stop);
+      // reconstruct(magnitude, known, rounding): a significant magnitude is at least 1.
+      const double r = (magnitude[idx] + (reached ? half_reached : half_above) - rounding) * step;
       store(i, c, negative[idx] ? -r : r);
     }
   }
