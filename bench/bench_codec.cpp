@@ -14,7 +14,8 @@
 // the same budget coded with tangent weight 1 (what the default of 1/8 costs the decoder here);
 // BM_DecodeRemeshed a real remeshed sample (armadillo, 5 levels, 631 810 SR vertices) at 4 bits
 // per input vertex (the bpv of docs/rd.md) and per SR vertex. BM_EncodeMeshThreads/2 is the
-// default encode on two threads (wall clock; the same bytes).
+// default encode on two threads (wall clock; the same bytes). BM_DecodeMeshProgressive decodes
+// the bench file with a ProgressiveDecoder opened once (a streaming client's refinements).
 //
 // The executable allocates with jemalloc on 2 MiB pages (apps/allocator), so Draco and srwave
 // pay the same for fresh memory; with glibc, Draco's 4 KiB page faults doubled its decode time
@@ -312,6 +313,39 @@ void BM_DecodeMeshUnitTangentWeight(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeMeshUnitTangentWeight)->Unit(benchmark::kMillisecond);
 
+// A streaming client's refinement: a ProgressiveDecoder opened once (untimed) decodes the whole
+// file per iteration, so the parse of the model is not repeated.
+void BM_DecodeMeshProgressive(benchmark::State& state) {
+  const MeshFixture& f = mesh_fixture();
+  const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(f.file.data()),
+                                       f.file.size());
+  DecodeOptions o;
+  o.threads = 1;
+  auto decoder = ProgressiveDecoder::open(bytes, o, "bench");
+  if (!decoder) {
+    state.SkipWithError("open failed");
+    return;
+  }
+  double entropy = 0, synthesis = 0;
+  for (auto _ : state) {
+    auto d = decoder->decode(bytes, o);
+    if (!d || d->positions.size() != f.sr_vertices) {
+      state.SkipWithError("decode failed");
+      break;
+    }
+    entropy += d->seconds.entropy;
+    synthesis += d->seconds.synthesis;
+    benchmark::DoNotOptimize(d->positions.data());
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * f.sr_vertices));
+  state.counters["sr_vertices"] = static_cast<double>(f.sr_vertices);
+  state.counters["ms_open"] = 1e3 * decoder->open_seconds();
+  const auto per_decode = benchmark::Counter::kAvgIterations;
+  state.counters["ms_entropy_synthesis"] =
+      benchmark::Counter(1e3 * (entropy + synthesis), per_decode);
+}
+BENCHMARK(BM_DecodeMeshProgressive)->Unit(benchmark::kMillisecond);
+
 // ---- A real remeshed sample: armadillo, `srwave remesh --levels 5` ----
 
 // The CGAL armadillo (26002 vertices) remeshed with the default options and 5 levels: 631 810 SR
@@ -469,6 +503,11 @@ class RatioReporter : public benchmark::ConsoleReporter {
                       reconstruct ? "with the reconstruction" : "file only, no reconstruction",
                       encode * 1e-6);
       }
+    const double progressive = rate("BM_DecodeMeshProgressive");
+    if (progressive > 0)
+      std::printf(
+          "ProgressiveDecoder::decode (model parsed once), whole call: %.2f M SR vertices/s\n",
+          progressive * 1e-6);
     const double threaded = rate("BM_EncodeMeshThreads/2");
     if (threaded > 0)
       std::printf("encode_mesh (default, 2 threads): %.2f M SR vertices/s (wall; target >= 2)\n",
@@ -479,6 +518,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
       if (decode > 0)
         std::printf("decode_mesh whole / %s: %.2f (Draco %.2f M vertices/s; target >= 2)\n", peer,
                     decode / draco, draco * 1e-6);
+      if (progressive > 0)
+        std::printf("ProgressiveDecoder::decode whole / %s: %.2f\n", peer, progressive / draco);
       if (core > 0)
         std::printf("decode_mesh entropy + synthesis / %s: %.2f (target >= 2)\n", peer,
                     core / draco);

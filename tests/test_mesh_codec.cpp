@@ -314,6 +314,82 @@ TEST(MeshCodec, PatchesDecodeIndependently) {
   }
 }
 
+// A decoder opened once on the fixed chunks decodes growing prefixes (a stream arriving) and
+// per-patch budgets to exactly what decode_mesh gives for each.
+TEST(ProgressiveDecoder, EveryPrefixMatchesTheOneShotDecode) {
+  EncodeOptions o;
+  o.max_bytes = 30000;
+  auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  const std::span<const uint8_t> file = bytes_of(e->file);
+  auto view = read_container(file);
+  ASSERT_TRUE(view.ok());
+  const uint64_t start = view->chunks[2].offset + view->chunks[2].length;
+  auto decoder = ProgressiveDecoder::open(file.first(start));  // the fixed chunks alone
+  ASSERT_TRUE(decoder.ok()) << decoder.error().message;
+  EXPECT_EQ(decoder->hierarchy().total_vertex_count(), e->sr_positions.size());
+  int count = 0;
+  for (uint64_t n = start; n <= file.size(); n += (file.size() - start) / 20) {
+    auto progressive = decoder->decode(file.first(n));
+    auto one_shot = decode_mesh(file, prefix_options(n));
+    ASSERT_TRUE(progressive.ok() && one_shot.ok()) << n;
+    ASSERT_EQ(progressive->positions, one_shot->positions) << "prefix " << n;
+    EXPECT_EQ(progressive->bytes_used, one_shot->bytes_used);
+    EXPECT_EQ(progressive->truncated, one_shot->truncated);
+    ASSERT_EQ(progressive->streams.size(), one_shot->streams.size());
+    for (size_t s = 0; s < one_shot->streams.size(); ++s)
+      EXPECT_EQ(progressive->streams[s].coded_bytes, one_shot->streams[s].coded_bytes);
+    ++count;
+  }
+  EXPECT_GE(count, 20);
+  // Options apply per decode: a prefix length, and one patch alone.
+  auto cut = decoder->decode(file, prefix_options(start + 100));
+  ASSERT_TRUE(cut.ok());
+  EXPECT_EQ(cut->positions, decode_mesh(file, prefix_options(start + 100))->positions);
+  DecodeOptions alone;
+  alone.default_patch_bytes = 0;
+  alone.patch_bytes = {{0, UINT64_MAX}};
+  auto patch = decoder->decode(file, alone);
+  ASSERT_TRUE(patch.ok());
+  EXPECT_EQ(patch->positions, decode_mesh(file, alone)->positions);
+  EXPECT_EQ(decoder->border(), decode_mesh(file)->border);
+  EXPECT_EQ(std::vector<uint32_t>(decoder->face_patch().begin(), decoder->face_patch().end()),
+            decode_mesh(file)->face_patch);
+}
+
+TEST(ProgressiveDecoder, RejectsAnotherFileAndBadPrefixes) {
+  const EncodedMesh& e = full_encoding();
+  const std::span<const uint8_t> file = bytes_of(e.file);
+  auto decoder = ProgressiveDecoder::open(file);
+  ASSERT_TRUE(decoder.ok());
+  // Another file: the same mesh with other options (other fixed chunks).
+  EncodeOptions o;
+  o.border = BorderRule::kPB;
+  auto other = encode_mesh(sample().hierarchy, sample().positions, o);
+  ASSERT_TRUE(other.ok());
+  auto wrong = decoder->decode(bytes_of(other->file));
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.error().message.find("not a prefix of the file"), std::string::npos);
+  // A prefix that ends inside the fixed chunks, for open() and for decode().
+  auto view = read_container(file);
+  ASSERT_TRUE(view.ok());
+  const uint64_t start = view->chunks[2].offset + view->chunks[2].length;
+  EXPECT_FALSE(ProgressiveDecoder::open(file.first(start - 1)).ok());
+  EXPECT_FALSE(decoder->decode(file.first(start - 1)).ok());
+  EXPECT_FALSE(ProgressiveDecoder::open({}).ok());
+  // A flipped coefficient byte is reported, and the decoder still decodes the intact file.
+  ASSERT_GT(view->chunks.size(), 3u);
+  ASSERT_EQ(view->chunks[3].type, ChunkType::kCoefficients);
+  std::string damaged = e.file;
+  damaged[view->chunks[3].offset + view->chunks[3].length / 2] ^= 0x5A;
+  auto bad = decoder->decode(bytes_of(damaged));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("checksum"), std::string::npos) << bad.error().message;
+  auto intact = decoder->decode(file);
+  ASSERT_TRUE(intact.ok());
+  EXPECT_EQ(intact->positions, e.reconstruction);
+}
+
 TEST(MeshCodec, UndecodedPatchesGetMidpointsOrButterfly) {
   const EncodedMesh& e = full_encoding();
   DecodeOptions none;

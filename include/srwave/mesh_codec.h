@@ -21,6 +21,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -145,6 +146,55 @@ struct DecodedMesh {
 // segmentation. Never throws; damaged or hostile bytes give an error naming `name`.
 Result<DecodedMesh> decode_mesh(std::span<const uint8_t> file, const DecodeOptions& options = {},
                                 const std::string& name = "file");
+
+// A prefix decoded by a ProgressiveDecoder: the positions and what was decoded, without the
+// model they refine (the decoder keeps it).
+struct DecodedPositions {
+  std::vector<Vec3d> positions;        // every level, the decoder's hierarchy order
+  std::vector<StreamSummary> streams;  // coded_bytes: bytes decoded
+  uint64_t bytes_used = 0;             // of the prefix
+  bool truncated = false;              // the prefix ends before the file does
+  struct Seconds {
+    double parse = 0, entropy = 0, synthesis = 0, total = 0;  // parse: the container only
+  } seconds;
+};
+
+// Decoding one file again and again as more of it arrives (a streaming client) or with other
+// patch budgets (view-dependent refinement). open() parses what the fixed chunks hold once: the
+// header, the base mesh and its hierarchy, the segmentation, the patch transform's stencils and
+// the stream layouts, most of a one-shot decode_mesh's time on large meshes. decode() then runs
+// only the entropy decoding and the synthesis of a prefix; it gives exactly the positions that
+// decode_mesh gives for that prefix and those options. A prefix whose fixed chunks differ from
+// the opened ones (another file) is an error.
+class ProgressiveDecoder {
+ public:
+  // `prefix`: any prefix of the file that holds the header, base mesh and segmentation chunks;
+  // options.max_faces and options.threads apply.
+  static Result<ProgressiveDecoder> open(std::span<const uint8_t> prefix,
+                                         const DecodeOptions& options = {},
+                                         const std::string& name = "file");
+  ProgressiveDecoder(ProgressiveDecoder&&) noexcept;
+  ProgressiveDecoder& operator=(ProgressiveDecoder&&) noexcept;
+  ~ProgressiveDecoder();
+
+  // Decodes `prefix` (options.max_bytes cuts it further; the patch budgets, the prediction of
+  // undecoded patches and the threads apply). Never throws.
+  Result<DecodedPositions> decode(std::span<const uint8_t> prefix,
+                                  const DecodeOptions& options = {}) const;
+
+  const SrHierarchy& hierarchy() const;
+  BorderRule border() const;
+  int segmentation_level() const;
+  std::span<const uint32_t> face_patch() const;  // per face of the segmentation level
+  std::span<const uint8_t> patch_cluster() const;
+  uint32_t reference_vertex_count() const;
+  double open_seconds() const;  // what open() took
+
+ private:
+  struct State;
+  explicit ProgressiveDecoder(std::unique_ptr<State> state);
+  std::unique_ptr<State> s_;
+};
 
 // What `srwave info` shows of a .srw file without decoding the coefficients.
 struct FileSummary {

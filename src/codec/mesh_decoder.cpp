@@ -115,25 +115,37 @@ uint64_t patch_budget(const DecodeOptions& o, uint32_t stream) {
   return o.default_patch_bytes;
 }
 
-Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o,
-                           const std::string& name) {
-  const auto start = Clock::now();
-  const std::span<const uint8_t> prefix = file.first(std::min<uint64_t>(o.max_bytes, file.size()));
-  auto layout = read_layout(prefix, name);
-  if (!layout) return layout.error();
-  auto model = read_model(*layout, o.max_faces, name);
-  if (!model) return model.error();
-  const SrHierarchy& h = model->base.hierarchy;
-  const std::vector<StreamLayout> streams = stream_layouts(h, model->transform);
-  std::map<uint32_t, size_t> slot;
-  for (size_t s = 0; s < streams.size(); ++s) slot[streams[s].id] = s;
+// What the fixed chunks give: everything but the coefficients.
+struct Parsed {
+  Model model;
+  std::vector<StreamLayout> streams;
+  std::map<uint32_t, size_t> slot;  // stream id -> index in `streams`
+  uint16_t version = 0;             // of the container
+};
 
+Result<Parsed> parse(const FileLayout& layout, uint64_t max_faces, const std::string& name) {
+  auto model = read_model(layout, max_faces, name);
+  if (!model) return model.error();
+  Parsed p;
+  p.model = std::move(model.value());
+  p.streams = stream_layouts(p.model.base.hierarchy, p.model.transform);
+  for (size_t s = 0; s < p.streams.size(); ++s) p.slot[p.streams[s].id] = s;
+  p.version = layout.view.version;
+  return p;
+}
+
+// Entropy decoding and synthesis of the coefficient parts of `layout` (a prefix of the file
+// `p` was parsed from).
+Result<DecodedPositions> decode_parts(const Parsed& p, const FileLayout& layout,
+                                      const DecodeOptions& o, const std::string& name) {
+  const SrHierarchy& h = p.model.base.hierarchy;
+  const std::vector<StreamLayout>& streams = p.streams;
   // Each stream's bytes: its parts in order, up to the first that is not complete.
   std::vector<std::vector<uint8_t>> bytes(streams.size());
   std::vector<bool> stopped(streams.size(), false);
-  for (const ChunkView* c : layout->parts) {
-    auto it = slot.find(c->stream);
-    if (it == slot.end())
+  for (const ChunkView* c : layout.parts) {
+    auto it = p.slot.find(c->stream);
+    if (it == p.slot.end())
       return make_error(ErrorCode::kCorrupt,
                         fmt::format("{}: coefficient chunk of unknown stream {}", name, c->stream));
     const size_t s = it->second;
@@ -145,21 +157,20 @@ Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o
     b.insert(b.end(), c->bytes.begin(), c->bytes.begin() + room);
     if (c->state != ChunkState::kComplete || room < c->bytes.size()) stopped[s] = true;
   }
-  DecodedMesh out;
-  out.seconds.parse = seconds_since(start);
+  DecodedPositions out;
   auto t = Clock::now();
   std::vector<std::span<const uint8_t>> spans(bytes.begin(), bytes.end());
   const srwave::detail::FreshArray<Vec3d> local(h.total_vertex_count());  // zeros
   auto decoded = decode_streams(streams, spans,
-                                {.step = model->header.step,
-                                 .rounding = model->header.rounding,
-                                 .version3_coding = layout->view.version >= 3},
+                                {.step = p.model.header.step,
+                                 .rounding = p.model.header.rounding,
+                                 .version3_coding = p.version >= 3},
                                 local.span());
   if (!decoded) return make_error(ErrorCode::kCorrupt, name + ": " + decoded.error().message);
   out.seconds.entropy = seconds_since(t);
 
   t = Clock::now();
-  const PatchTransform& transform = model->transform;
+  const PatchTransform& transform = p.model.transform;
   Stencils midpoint;
   const Stencils* stencils = &transform.stencils;
   if (o.undecoded == UndecodedPrediction::kMidpoint) {
@@ -173,10 +184,11 @@ Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o
       stencils = &midpoint;
     }
   }
-  const std::vector<double> level_weights(model->header.level_weights.begin(),
-                                          model->header.level_weights.end());
-  const std::vector<Vec3d> weights = component_weights(level_weights, model->header.tangent_weight);
-  out.positions = reconstruct_positions(h, transform, *stencils, model->base.base_positions,
+  const std::vector<double> level_weights(p.model.header.level_weights.begin(),
+                                          p.model.header.level_weights.end());
+  const std::vector<Vec3d> weights =
+      component_weights(level_weights, p.model.header.tangent_weight);
+  out.positions = reconstruct_positions(h, transform, *stencils, p.model.base.base_positions,
                                         local.span(), weights, {.threads = o.threads});
   out.seconds.synthesis = seconds_since(t);
 
@@ -185,28 +197,142 @@ Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o
     sum.stream = streams[s].id;
     sum.entries = static_cast<uint32_t>(streams[s].vertices.size());
     if (sum.stream < transform.patch_count)
-      sum.cluster = model->segmentation.patch_cluster[sum.stream];
+      sum.cluster = p.model.segmentation.patch_cluster[sum.stream];
     sum.coded_bytes = bytes[s].size();
     out.streams.push_back(sum);
   }
+  out.truncated = layout.view.truncated;
+  return out;
+}
+
+std::span<const uint8_t> prefix_of(std::span<const uint8_t> file, const DecodeOptions& o) {
+  return file.first(std::min<uint64_t>(o.max_bytes, file.size()));
+}
+
+Result<DecodedMesh> decode(std::span<const uint8_t> file, const DecodeOptions& o,
+                           const std::string& name) {
+  const auto start = Clock::now();
+  const std::span<const uint8_t> prefix = prefix_of(file, o);
+  auto layout = read_layout(prefix, name);
+  if (!layout) return layout.error();
+  auto parsed = parse(*layout, o.max_faces, name);
+  if (!parsed) return parsed.error();
+  const double parse_seconds = seconds_since(start);
+  auto decoded = decode_parts(*parsed, *layout, o, name);
+  if (!decoded) return decoded.error();
+  DecodedMesh out;
+  out.positions = std::move(decoded->positions);
+  out.streams = std::move(decoded->streams);
+  out.seconds.parse = parse_seconds;
+  out.seconds.entropy = decoded->seconds.entropy;
+  out.seconds.synthesis = decoded->seconds.synthesis;
   out.bytes_used = prefix.size();
-  out.truncated = layout->view.truncated;
-  out.border = model->header.border;
-  out.segmentation_level = model->header.segmentation_level;
-  out.face_patch = std::move(model->segmentation.face_patch);
-  out.patch_cluster = std::move(model->segmentation.patch_cluster);
-  out.reference_vertex_count = model->header.reference_vertex_count;
-  out.hierarchy = std::move(model->base.hierarchy);
+  out.truncated = decoded->truncated;
+  Model& model = parsed->model;
+  out.border = model.header.border;
+  out.segmentation_level = model.header.segmentation_level;
+  out.face_patch = std::move(model.segmentation.face_patch);
+  out.patch_cluster = std::move(model.segmentation.patch_cluster);
+  out.reference_vertex_count = model.header.reference_vertex_count;
+  out.hierarchy = std::move(model.base.hierarchy);
   out.seconds.total = seconds_since(start);
   return out;
+}
+
+template <class F>
+auto in_arena(int threads, F&& f) {
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  return arena.execute(std::forward<F>(f));
 }
 
 }  // namespace
 
 Result<DecodedMesh> decode_mesh(std::span<const uint8_t> file, const DecodeOptions& options,
                                 const std::string& name) {
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  return arena.execute([&] { return decode(file, options, name); });
+  return in_arena(options.threads, [&] { return decode(file, options, name); });
+}
+
+struct ProgressiveDecoder::State {
+  Parsed parsed;
+  std::string name;
+  std::vector<uint8_t> fixed;  // the header, base mesh and segmentation chunks' payloads
+  double open_seconds = 0;
+};
+
+namespace {
+std::vector<uint8_t> fixed_bytes(const FileLayout& layout) {
+  std::vector<uint8_t> out;
+  for (const ChunkView* c : {layout.header, layout.base, layout.segmentation})
+    out.insert(out.end(), c->bytes.begin(), c->bytes.end());
+  return out;
+}
+}  // namespace
+
+ProgressiveDecoder::ProgressiveDecoder(std::unique_ptr<State> state) : s_(std::move(state)) {}
+ProgressiveDecoder::ProgressiveDecoder(ProgressiveDecoder&&) noexcept = default;
+ProgressiveDecoder& ProgressiveDecoder::operator=(ProgressiveDecoder&&) noexcept = default;
+ProgressiveDecoder::~ProgressiveDecoder() = default;
+
+Result<ProgressiveDecoder> ProgressiveDecoder::open(std::span<const uint8_t> prefix,
+                                                    const DecodeOptions& options,
+                                                    const std::string& name) {
+  return in_arena(options.threads, [&]() -> Result<ProgressiveDecoder> {
+    const auto start = Clock::now();
+    auto layout = read_layout(prefix_of(prefix, options), name);
+    if (!layout) return layout.error();
+    auto parsed = parse(*layout, options.max_faces, name);
+    if (!parsed) return parsed.error();
+    auto state = std::make_unique<State>();
+    state->parsed = std::move(parsed.value());
+    state->name = name;
+    state->fixed = fixed_bytes(*layout);
+    state->open_seconds = seconds_since(start);
+    return ProgressiveDecoder(std::move(state));
+  });
+}
+
+Result<DecodedPositions> ProgressiveDecoder::decode(std::span<const uint8_t> file,
+                                                    const DecodeOptions& options) const {
+  return in_arena(options.threads, [&]() -> Result<DecodedPositions> {
+    const auto start = Clock::now();
+    const std::span<const uint8_t> prefix = prefix_of(file, options);
+    auto layout = read_layout(prefix, s_->name);
+    if (!layout) return layout.error();
+    // The same fixed chunks, byte for byte: the model parsed at open() is this file's.
+    const std::vector<uint8_t> fixed = fixed_bytes(*layout);
+    if (fixed != s_->fixed)
+      return make_error(ErrorCode::kInvalidArgument,
+                        s_->name + ": not a prefix of the file this decoder was opened on");
+    const double parse_seconds = seconds_since(start);
+    auto out = decode_parts(s_->parsed, *layout, options, s_->name);
+    if (!out) return out.error();
+    out->bytes_used = prefix.size();
+    out->seconds.parse = parse_seconds;
+    out->seconds.total = seconds_since(start);
+    return out;
+  });
+}
+
+const SrHierarchy& ProgressiveDecoder::hierarchy() const {
+  return s_->parsed.model.base.hierarchy;
+}
+BorderRule ProgressiveDecoder::border() const {
+  return s_->parsed.model.header.border;
+}
+int ProgressiveDecoder::segmentation_level() const {
+  return s_->parsed.model.header.segmentation_level;
+}
+std::span<const uint32_t> ProgressiveDecoder::face_patch() const {
+  return s_->parsed.model.segmentation.face_patch;
+}
+std::span<const uint8_t> ProgressiveDecoder::patch_cluster() const {
+  return s_->parsed.model.segmentation.patch_cluster;
+}
+uint32_t ProgressiveDecoder::reference_vertex_count() const {
+  return s_->parsed.model.header.reference_vertex_count;
+}
+double ProgressiveDecoder::open_seconds() const {
+  return s_->open_seconds;
 }
 
 Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file, const std::string& name) {
