@@ -1,6 +1,7 @@
-// libFuzzer target: the mesh decoder (decode_mesh, summarize_mesh_file) on arbitrary bytes. The
-// corpus holds tests/data/golden/mesh_v2.srw. Must return a mesh or an error, never crash, hang
-// or read out of bounds (run with ASan/UBSan); max_faces is small to keep iterations fast.
+// libFuzzer target: the mesh decoder (decode_mesh, ProgressiveDecoder, summarize_mesh_file) on
+// arbitrary bytes. The corpus holds tests/data/golden/mesh_v2.srw. Must return a mesh or an
+// error, never crash, hang or read out of bounds (run with ASan/UBSan); max_faces is small to
+// keep iterations fast.
 //
 // Each input is decoded twice:
 //   1. as a whole file (most mutations stop at a CRC, which is what a damaged download meets);
@@ -10,7 +11,7 @@
 //      overwrite it from an offset, cut it, drop the chunk, or duplicate it), the rest is the
 //      new bytes.
 // Both decodes also run with a prefix, per-patch budgets and midpoint prediction picked from the
-// input's last bytes.
+// input's last bytes, with decode_mesh and with a ProgressiveDecoder.
 #include <cstdint>
 #include <fstream>
 #include <iterator>
@@ -57,6 +58,9 @@ void decode(std::span<const uint8_t> file, std::span<const uint8_t> input) {
   o.undecoded =
       t[3] & 2 ? srwave::UndecodedPrediction::kMidpoint : srwave::UndecodedPrediction::kButterfly;
   (void)srwave::decode_mesh(file, o, "fuzz");
+  // The progressive decoder: opened on the whole input, then the same prefix and budgets.
+  auto progressive = srwave::ProgressiveDecoder::open(file, o, "fuzz");
+  if (progressive) (void)progressive->decode(file, o);
 }
 
 }  // namespace

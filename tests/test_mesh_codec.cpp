@@ -9,6 +9,7 @@
 #include <functional>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "sr_test_util.h"
 #include "srwave/checksum.h"
@@ -355,6 +356,29 @@ TEST(ProgressiveDecoder, EveryPrefixMatchesTheOneShotDecode) {
   EXPECT_EQ(decoder->border(), decode_mesh(file)->border);
   EXPECT_EQ(std::vector<uint32_t>(decoder->face_patch().begin(), decoder->face_patch().end()),
             decode_mesh(file)->face_patch);
+}
+
+// decode() leaves the decoder unchanged: two threads decoding different prefixes at once get
+// what each prefix decodes to alone.
+TEST(ProgressiveDecoder, ConcurrentDecodesAgree) {
+  const EncodedMesh& e = full_encoding();
+  const std::span<const uint8_t> file = bytes_of(e.file);
+  auto decoder = ProgressiveDecoder::open(file);
+  ASSERT_TRUE(decoder.ok());
+  const uint64_t sizes[2] = {file.size() / 2, file.size()};
+  std::vector<Vec3d> got[2];
+  std::thread threads[2];
+  for (int k = 0; k < 2; ++k)
+    threads[k] = std::thread([&, k] {
+      for (int round = 0; round < 3; ++round) {
+        auto d = decoder->decode(file, prefix_options(sizes[k]));
+        if (d) got[k] = std::move(d->positions);
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  for (int k = 0; k < 2; ++k)
+    EXPECT_EQ(got[k], decode_mesh(file, prefix_options(sizes[k]))->positions) << sizes[k];
+  EXPECT_EQ(got[1], e.reconstruction);
 }
 
 TEST(ProgressiveDecoder, RejectsAnotherFileAndBadPrefixes) {

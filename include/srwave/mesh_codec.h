@@ -178,7 +178,8 @@ class ProgressiveDecoder {
   ~ProgressiveDecoder();
 
   // Decodes `prefix` (options.max_bytes cuts it further; the patch budgets, the prediction of
-  // undecoded patches and the threads apply). Never throws.
+  // undecoded patches and the threads apply). Never throws. The decoder is not changed: calls may
+  // run concurrently.
   Result<DecodedPositions> decode(std::span<const uint8_t> prefix,
                                   const DecodeOptions& options = {}) const;
 

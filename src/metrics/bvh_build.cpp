@@ -176,10 +176,11 @@ class Builder {
       return base;
     }
     const uint32_t index = count_.fetch_add(1);
-    const auto [left, right] = split(r, depth);
+    // Not a structured binding: lambdas may capture those only from C++20 compilers on (clang 16).
+    const auto halves = split(r, depth);
     Node node{};
-    tbb::parallel_invoke([&] { set_child(node, 0, left, depth, nullptr); },
-                         [&] { set_child(node, 1, right, depth, nullptr); });
+    tbb::parallel_invoke([&] { set_child(node, 0, halves.first, depth, nullptr); },
+                         [&] { set_child(node, 1, halves.second, depth, nullptr); });
     nodes_[index] = node;
     return index;
   }
