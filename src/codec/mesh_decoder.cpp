@@ -338,8 +338,9 @@ double ProgressiveDecoder::open_seconds() const {
 Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file, const std::string& name) {
   auto layout = read_layout(file, name);
   if (!layout) return layout.error();
-  auto model = read_model(*layout, DecodeOptions{}.max_faces, name);
-  if (!model) return model.error();
+  auto parsed = parse(*layout, DecodeOptions{}.max_faces, name);
+  if (!parsed) return parsed.error();
+  const Model* const model = &parsed->model;
   const SrHierarchy& h = model->base.hierarchy;
   FileSummary s;
   s.container_version = layout->view.version;
@@ -360,10 +361,7 @@ Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file, const std
   s.header_bytes = layout->header->length;
   s.base_bytes = layout->base->length;
   s.segmentation_bytes = layout->segmentation->length;
-  const std::vector<StreamLayout> streams = stream_layouts(h, model->transform);
-  std::map<uint32_t, size_t> slot;
-  for (const StreamLayout& l : streams) {
-    slot[l.id] = s.streams.size();
+  for (const StreamLayout& l : parsed->streams) {
     StreamSummary sum;
     sum.stream = l.id;
     sum.entries = static_cast<uint32_t>(l.vertices.size());
@@ -383,8 +381,8 @@ Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file, const std
   }
   for (size_t i = 0; i < layout->parts.size(); ++i) {
     const ChunkView* c = layout->parts[i];
-    auto it = slot.find(c->stream);
-    if (it == slot.end())
+    auto it = parsed->slot.find(c->stream);
+    if (it == parsed->slot.end())
       return make_error(ErrorCode::kCorrupt,
                         fmt::format("{}: coefficient chunk of unknown stream {}", name, c->stream));
     StreamSummary& sum = s.streams[it->second];
