@@ -79,6 +79,8 @@ class CodecFrames {
   // frame() may run in parallel over the vertices of a level.
   // `zeroed`: the level's entries are zero already (no pass of zeros first).
   void sum_normals(int level, std::span<Vec3d> data, bool zeroed = false) const;
+  // The level whose frames record the anchors' normals: all of its frames are needed.
+  int anchor_level() const { return c_ + 1; }
   LocalFrame frame(int level, uint32_t v, std::span<const Vec3d> data) {
     const auto& [a, b] = h_.parent(v);
     const Vec3d edge = data[b] - data[a];
@@ -162,17 +164,31 @@ class CodecFrames {
   srwave::detail::FreshArray<Vec3d> anchor_normal_;  // per odd vertex of level c + 1
 };
 
+// Which details may be nonzero: every one (the encoder's closed loop).
+struct AllDetails {
+  bool level(int) const { return true; }
+  bool vertex(uint32_t) const { return true; }
+};
+
 // data = [base positions | anything]; level by level, frames are computed and the entries of
 // the level's odd vertices set to detail(level, v, frame) (a displacement in the global frame)
 // plus their prediction: the level's synthesis in the same pass. Afterwards data holds the
 // positions of every level.
 // `zeroed`: the entries past the base are zero on entry (a fresh array).
-template <class Detail>
+// `nonzero`: level(j) false when every detail of level j is zero, vertex(v) false when v's is;
+// their frames are then not made (a frame only turns a detail around) and the normal sums of
+// a level without details are skipped, except at the anchor level, whose frames are kept. The
+// decoder of a low-rate file, where most fine details are zero, synthesises mostly predictions.
+// Such a detail is +0: a position can differ from the full computation only in the sign of a
+// zero.
+template <class Detail, class Nonzero = AllDetails>
 void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFrames& frames,
                         std::span<Vec3d> data, Detail&& detail, const LiftingOptions& lifting,
-                        bool zeroed = false) {
+                        bool zeroed = false, const Nonzero& nonzero = {}) {
   for (int j = 1; j <= h.levels(); ++j) {
-    frames.sum_normals(j, data, zeroed);
+    const bool all_frames = j == frames.anchor_level();
+    const bool any = all_frames || nonzero.level(j);
+    if (any) frames.sum_normals(j, data, zeroed);
     const uint32_t first = h.first_odd(j);
     Vec3d* const x = data.data();
     using srwave::detail::kRowBlock;
@@ -183,13 +199,30 @@ void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFra
         double* out = d + 3 * (i - begin);
         out[0] = v.x, out[1] = v.y, out[2] = v.z;
       };
+      auto keep_zero = [&](uint32_t i) {
+        double* out = d + 3 * (i - begin);
+        out[0] = out[1] = out[2] = 0;
+      };
       uint32_t i = begin;
+      if (!any) {
+        for (; i < end; ++i) keep_zero(i);
+      }
       for (LocalFrame f[2]; i + 2 <= end; i += 2) {
+        if (!all_frames && !nonzero.vertex(first + i) && !nonzero.vertex(first + i + 1)) {
+          keep_zero(i);
+          keep_zero(i + 1);
+          continue;
+        }
         frames.frame_pair(j, first + i, data, f);
         keep(i, f[0]);
         keep(i + 1, f[1]);
       }
-      if (i < end) keep(i, frames.frame(j, first + i, data));
+      if (i < end) {
+        if (!all_frames && !nonzero.vertex(first + i))
+          keep_zero(i);
+        else
+          keep(i, frames.frame(j, first + i, data));
+      }
       auto row = [&](uint32_t r, const Vec3d& p) {
         const double* v = d + 3 * (r - begin);
         x[first + r] = Vec3d{v[0], v[1], v[2]} + p;

@@ -159,13 +159,23 @@ std::vector<Vec3d> reconstruct_positions(
   std::copy(base_positions.begin(), base_positions.end(), data.begin());
   CodecFrames frames(h, transform);
   const std::vector<Vec3d> inverse = inverse_component_weights(weights);
+  // The decoded details are mostly zero at low rates: their frames are not made.
+  struct DecodedDetails {
+    const SrHierarchy& h;
+    const Vec3d* local;
+    bool vertex(uint32_t v) const { return local[v] != Vec3d{}; }
+    bool level(int j) const {
+      return std::any_of(local + h.first_odd(j), local + h.vertex_count[j],
+                         [](const Vec3d& l) { return l != Vec3d{}; });
+    }
+  };
   reconstruct_levels(
       h, stencils, frames, data,
       [&](int j, uint32_t v, const LocalFrame& f) {
         const Vec3d l = local[v], s = inverse[j - 1];
         return from_local(f, {l.x * s.x, l.y * s.y, l.z * s.z});
       },
-      lifting, /*zeroed=*/true);
+      lifting, /*zeroed=*/true, DecodedDetails{h, local.data()});
   return data;
 }
 

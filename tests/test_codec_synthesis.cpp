@@ -1,0 +1,78 @@
+// The decoder's synthesis (reconstruct_positions): skipping the frames of zero details and the
+// normal sums of levels without details gives the positions of the full computation.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "codec/codec_frames.h"
+#include "codec/patch_streams.h"
+#include "sr_test_util.h"
+#include "srwave/patch.h"
+#include "srwave/shapes.h"
+
+namespace srwave::codec {
+namespace {
+
+// Positions of every level with every frame made (AllDetails), as the encoder's closed loop
+// does: the reference for the decoder's sparse synthesis.
+std::vector<Vec3d> full_synthesis(const SrHierarchy& h, const PatchTransform& t,
+                                  std::span<const Vec3d> base, std::span<const Vec3d> local,
+                                  std::span<const Vec3d> weights) {
+  std::vector<Vec3d> data(h.total_vertex_count());
+  std::copy(base.begin(), base.end(), data.begin());
+  CodecFrames frames(h, t);
+  const std::vector<Vec3d> inverse = inverse_component_weights(weights);
+  reconstruct_levels(
+      h, t.stencils, frames, data,
+      [&](int j, uint32_t v, const LocalFrame& f) {
+        const Vec3d l = local[v], s = inverse[j - 1];
+        return from_local(f, {l.x * s.x, l.y * s.y, l.z * s.z});
+      },
+      {.threads = 1}, /*zeroed=*/true);
+  return data;
+}
+
+// Details nonzero with probability `density` (none at all on the levels in `empty`).
+std::vector<Vec3d> sparse_details(const SrHierarchy& h, double density, int empty_from_level,
+                                  unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1e-2, 1e-2), coin(0, 1);
+  std::vector<Vec3d> local(h.total_vertex_count());
+  for (int j = 1; j <= h.levels(); ++j) {
+    if (j >= empty_from_level) break;
+    for (uint32_t v = h.first_odd(j); v < h.vertex_count[j]; ++v)
+      if (coin(rng) < density) local[v] = {u(rng), u(rng), 0.2 * u(rng)};
+  }
+  return local;
+}
+
+TEST(CodecSynthesis, SkippingZeroDetailsGivesTheFullSynthesis) {
+  const testing::SrMesh sr = testing::subdivide(shapes::icosahedron(), 4, Predictor::kLazy);
+  const SrHierarchy& h = sr.hierarchy;
+  // Two patches at level 1 (PB-SYM: border vertices take their anchors' normals).
+  std::vector<uint32_t> face_patch(h.face_count[1]);
+  for (size_t f = 0; f < face_patch.size(); ++f) face_patch[f] = f % 7 < 3 ? 0 : 1;
+  auto t = build_patch_transform(h, 1, face_patch, BorderRule::kPBSym);
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  const std::vector<Vec3d> base(sr.positions.begin(), sr.positions.begin() + h.vertex_count[0]);
+  const std::vector<double> level_weights = {4.0, 2.0, 1.5, 1.0};
+  const std::vector<Vec3d> weights = component_weights(level_weights, 0.125);
+  int compared = 0;
+  for (double density : {1.0, 0.3, 0.02, 0.0})
+    for (int empty_from : {2, 3, 5}) {
+      const std::vector<Vec3d> local = sparse_details(h, density, empty_from, 11 + compared);
+      const std::vector<Vec3d> expected = full_synthesis(h, *t, base, local, weights);
+      const std::vector<Vec3d> got =
+          reconstruct_positions(h, *t, t->stencils, base, local, weights, {.threads = 1});
+      ASSERT_EQ(got.size(), expected.size());
+      // Equal as numbers (a skipped frame's detail is +0, so a zero may change sign).
+      size_t differ = 0;
+      for (size_t v = 0; v < got.size(); ++v) differ += !(got[v] == expected[v]);
+      EXPECT_EQ(differ, 0u) << "density " << density << ", no details from level " << empty_from;
+      ++compared;
+    }
+  EXPECT_EQ(compared, 12);
+}
+
+}  // namespace
+}  // namespace srwave::codec
