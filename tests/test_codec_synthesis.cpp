@@ -32,7 +32,7 @@ std::vector<Vec3d> full_synthesis(const SrHierarchy& h, const PatchTransform& t,
   return data;
 }
 
-// Details nonzero with probability `density` (none at all on the levels in `empty`).
+// Details nonzero with probability `density`, none at all from level `empty_from_level` on.
 std::vector<Vec3d> sparse_details(const SrHierarchy& h, double density, int empty_from_level,
                                   unsigned seed) {
   std::mt19937 rng(seed);

@@ -287,8 +287,9 @@ void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
   const int32_t* const magnitude = state.magnitude;
   const uint32_t n = static_cast<uint32_t>(state.entries);
   // In locals: the stores may alias anything read through a reference.
-  const bool complete = d.status.complete, in_refinement = d.stop_in_refinement && !complete;
-  const int stop_plane = complete ? -1 : d.stop_plane;  // -1: no component reached a cut
+  // A complete stream has stop_plane -1 (no component equals it) and no cut pass.
+  const bool complete = d.status.complete, in_refinement = d.stop_in_refinement;
+  const int stop_plane = d.stop_plane;
   const uint32_t stop = d.stop;
   const double rounding = quantizer.rounding, step = quantizer.step;
   // Lowest known plane: 0 when complete; else the cut plane for components the cut pass already

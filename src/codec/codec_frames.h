@@ -203,12 +203,11 @@ void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFra
         double* out = d + 3 * (i - begin);
         out[0] = out[1] = out[2] = 0;
       };
+      // Whether row i needs its frame.
+      auto framed = [&](uint32_t i) { return all_frames || (any && nonzero.vertex(first + i)); };
       uint32_t i = begin;
-      if (!any) {
-        for (; i < end; ++i) keep_zero(i);
-      }
       for (LocalFrame f[2]; i + 2 <= end; i += 2) {
-        if (!all_frames && !nonzero.vertex(first + i) && !nonzero.vertex(first + i + 1)) {
+        if (!framed(i) && !framed(i + 1)) {
           keep_zero(i);
           keep_zero(i + 1);
           continue;
@@ -218,10 +217,10 @@ void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFra
         keep(i + 1, f[1]);
       }
       if (i < end) {
-        if (!all_frames && !nonzero.vertex(first + i))
-          keep_zero(i);
-        else
+        if (framed(i))
           keep(i, frames.frame(j, first + i, data));
+        else
+          keep_zero(i);
       }
       auto row = [&](uint32_t r, const Vec3d& p) {
         const double* v = d + 3 * (r - begin);

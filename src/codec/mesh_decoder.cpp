@@ -3,6 +3,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <map>
 #include <optional>
@@ -252,21 +253,27 @@ Result<DecodedMesh> decode_mesh(std::span<const uint8_t> file, const DecodeOptio
   return in_arena(options.threads, [&] { return decode(file, options, name); });
 }
 
+namespace {
+// The header, base mesh and segmentation chunks, in that order.
+std::array<const ChunkView*, 3> fixed_chunks(const FileLayout& layout) {
+  return {layout.header, layout.base, layout.segmentation};
+}
+}  // namespace
+
 struct ProgressiveDecoder::State {
   Parsed parsed;
   std::string name;
-  std::vector<uint8_t> fixed;  // the header, base mesh and segmentation chunks' payloads
+  std::array<std::vector<uint8_t>, 3> fixed;  // their payloads (fixed_chunks' order)
   double open_seconds = 0;
-};
 
-namespace {
-std::vector<uint8_t> fixed_bytes(const FileLayout& layout) {
-  std::vector<uint8_t> out;
-  for (const ChunkView* c : {layout.header, layout.base, layout.segmentation})
-    out.insert(out.end(), c->bytes.begin(), c->bytes.end());
-  return out;
-}
-}  // namespace
+  // The prefix's fixed chunks are byte for byte the opened ones: the parsed model is its file's.
+  bool same_file(const FileLayout& layout) const {
+    const auto chunks = fixed_chunks(layout);
+    for (size_t k = 0; k < chunks.size(); ++k)
+      if (!std::ranges::equal(chunks[k]->bytes, fixed[k])) return false;
+    return true;
+  }
+};
 
 ProgressiveDecoder::ProgressiveDecoder(std::unique_ptr<State> state) : s_(std::move(state)) {}
 ProgressiveDecoder::ProgressiveDecoder(ProgressiveDecoder&&) noexcept = default;
@@ -285,7 +292,9 @@ Result<ProgressiveDecoder> ProgressiveDecoder::open(std::span<const uint8_t> pre
     auto state = std::make_unique<State>();
     state->parsed = std::move(parsed.value());
     state->name = name;
-    state->fixed = fixed_bytes(*layout);
+    const auto chunks = fixed_chunks(*layout);
+    for (size_t k = 0; k < chunks.size(); ++k)
+      state->fixed[k].assign(chunks[k]->bytes.begin(), chunks[k]->bytes.end());
     state->open_seconds = seconds_since(start);
     return ProgressiveDecoder(std::move(state));
   });
@@ -298,9 +307,7 @@ Result<DecodedPositions> ProgressiveDecoder::decode(std::span<const uint8_t> fil
     const std::span<const uint8_t> prefix = prefix_of(file, options);
     auto layout = read_layout(prefix, s_->name);
     if (!layout) return layout.error();
-    // The same fixed chunks, byte for byte: the model parsed at open() is this file's.
-    const std::vector<uint8_t> fixed = fixed_bytes(*layout);
-    if (fixed != s_->fixed)
+    if (!s_->same_file(*layout))
       return make_error(ErrorCode::kInvalidArgument,
                         s_->name + ": not a prefix of the file this decoder was opened on");
     const double parse_seconds = seconds_since(start);
