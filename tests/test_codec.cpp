@@ -1,8 +1,10 @@
 // The embedded entropy-coding core: arithmetic coder and bit-plane coefficient coder.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "codec/arithmetic_coder.h"
@@ -148,6 +150,14 @@ Sample make_sample(int base_levels, int levels, double noise) {
   return s;
 }
 
+// The stream coding of .srw format version 2, 3 or 4 (the current one) with this quantiser.
+QuantizerOptions coding(int version, double step, double rounding = 0) {
+  return {.step = step,
+          .rounding = rounding,
+          .version3_coding = version >= 3,
+          .neighbour_contexts = version >= 4};
+}
+
 double squared_error(std::span<const Vec3d> a, std::span<const Vec3d> b) {
   double e = 0;
   for (size_t i = 0; i < a.size(); ++i) e += squared_norm(a[i] - b[i]);
@@ -177,11 +187,47 @@ TEST(CoefficientTree, ParentsAreOddVerticesOneLevelCoarser) {
   }
 }
 
-// Both codings: version 3's (tangential pair decisions) and version 2's, still decoded.
+// Neighbours: the odd vertices of the same level on the other edges of the faces of the parent
+// level that hold the entry's edge; a closed mesh has two such faces on every edge, so four.
+TEST(CoefficientTree, NeighboursShareAFaceOfTheParentLevel) {
+  const Sample s = make_sample(0, 4, 0.01);
+  const SrHierarchy& h = s.sr.hierarchy;
+  const uint32_t n0 = h.base_vertex_count();
+  ASSERT_EQ(s.tree.neighbours.size(), kTreeNeighbours * s.tree.size());
+  std::vector<std::vector<Tri>> faces;
+  for (int j = 0; j <= h.levels(); ++j) faces.push_back(level_triangles(h, j));
+  auto on_face = [](const Tri& t, uint32_t a, uint32_t b) {
+    auto has = [&](uint32_t v) { return t[0] == v || t[1] == v || t[2] == v; };
+    return has(a) && has(b);
+  };
+  for (uint32_t i = 0; i < s.tree.size(); ++i) {
+    const int level = s.tree.level[i];
+    const auto [a, b] = h.parent(i + n0);
+    for (int k = 0; k < kTreeNeighbours; ++k) {
+      const uint32_t q = s.tree.neighbours[kTreeNeighbours * i + k];
+      ASSERT_GT(q, 0u) << i;  // closed: every slot filled
+      const uint32_t u = q - 1;
+      ASSERT_NE(u, i);
+      EXPECT_EQ(s.tree.level[u], level);
+      const auto [c, d] = h.parent(u + n0);
+      bool shared = false;
+      for (const Tri& t : faces[level - 1])
+        shared = shared || (on_face(t, a, b) && on_face(t, c, d));
+      EXPECT_TRUE(shared) << i << " " << u;
+      // Symmetric: u counts i among its neighbours.
+      const uint32_t* back = s.tree.neighbours.data() + kTreeNeighbours * u;
+      EXPECT_NE(std::find(back, back + kTreeNeighbours, i + 1), back + kTreeNeighbours);
+    }
+  }
+}
+
+// Every coding still decoded: version 4's (neighbour contexts), 3's (tangential pair
+// decisions) and 2's.
 TEST(BitplaneCoder, RoundTripIsExactAtFullRate) {
   const Sample s = make_sample(1, 3, 0.01);
-  for (auto [rounding, v3] : {std::pair{0.0, true}, std::pair{0.5, true}, std::pair{0.0, false}}) {
-    const QuantizerOptions q{.step = 1e-4, .rounding = rounding, .version3_coding = v3};
+  for (auto [rounding, version] :
+       {std::pair{0.0, 4}, std::pair{0.5, 4}, std::pair{0.0, 3}, std::pair{0.0, 2}}) {
+    const QuantizerOptions q = coding(version, 1e-4, rounding);
     auto enc = encode_coefficients(s.tree, s.coefficients, q);
     ASSERT_TRUE(enc.ok()) << enc.error().message;
     auto dec = decode_coefficients(s.tree, enc->bytes, q);
@@ -221,18 +267,52 @@ TEST(BitplaneCoder, IsDeterministic) {
 // much tangential as normal energy.
 TEST(BitplaneCoder, VersionsCodeTheSameBitsDifferently) {
   const Sample s = make_sample(1, 3, 0.01);
-  auto v3 = encode_coefficients(s.tree, s.coefficients, {.step = 1e-4});
-  auto v2 = encode_coefficients(s.tree, s.coefficients, {.step = 1e-4, .version3_coding = false});
+  auto v3 = encode_coefficients(s.tree, s.coefficients, coding(3, 1e-4));
+  auto v2 = encode_coefficients(s.tree, s.coefficients, coding(2, 1e-4));
   ASSERT_TRUE(v3.ok() && v2.ok());
   EXPECT_NE(v3->bytes, v2->bytes);
   EXPECT_LE(v3->bytes.size(), v2->bytes.size() * 102 / 100);
   EXPECT_EQ(v3->truncation_points.back().distortion, v2->truncation_points.back().distortion);
 }
 
+// Version 4's neighbour contexts on detail that clusters in space (the sphere is rough on one
+// side only): the same bits, at least 2 % fewer bytes than version 3 at every truncation point
+// past the first 500 bytes (3.4 % over the whole stream; 5-9 % in the middle planes).
+TEST(BitplaneCoder, NeighbourContextsShortenClusteredDetail) {
+  Sample s = make_sample(1, 4, 0);
+  {
+    testing::SrMesh& sr = s.sr;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (Vec3d& p : sr.positions)
+      if (p.z > 0.2) p = p * (1 + 0.01 * u(rng));
+    std::vector<Vec3d> data = sr.positions;
+    analyze(sr.hierarchy, build_stencils(sr.hierarchy, Predictor::kButterfly), data);
+    s.coefficients = local_coefficients(sr.hierarchy, sr.positions, data);
+  }
+  auto v4 = encode_coefficients(s.tree, s.coefficients, coding(4, 1e-4));
+  auto v3 = encode_coefficients(s.tree, s.coefficients, coding(3, 1e-4));
+  ASSERT_TRUE(v4.ok() && v3.ok());
+  ASSERT_EQ(v4->truncation_points.size(), v3->truncation_points.size());
+  RecordProperty("v3_bytes", static_cast<int>(v3->bytes.size()));
+  RecordProperty("v4_bytes", static_cast<int>(v4->bytes.size()));
+  for (size_t k = 0; k < v4->truncation_points.size(); ++k) {
+    const TruncationPoint &a = v4->truncation_points[k], &b = v3->truncation_points[k];
+    EXPECT_EQ(a.distortion, b.distortion) << k;
+    if (b.bytes > 500) {
+      EXPECT_LT(a.bytes, b.bytes * 98 / 100) << k;
+    }
+  }
+  auto dec = decode_coefficients(s.tree, v4->bytes, coding(4, 1e-4));
+  ASSERT_TRUE(dec.ok() && dec->complete);
+  EXPECT_NEAR(squared_error(dec->coefficients, s.coefficients),
+              v4->truncation_points.back().distortion, 1e-9 * v4->initial_distortion);
+}
+
 TEST(BitplaneCoder, EveryPrefixIsACoarserQuantisation) {
   const Sample s = make_sample(0, 3, 0.02);
-  for (bool v3 : {true, false}) {
-    const QuantizerOptions q{.step = 1e-3, .version3_coding = v3};
+  for (int version : {4, 3, 2}) {
+    const QuantizerOptions q = coding(version, 1e-3);
     auto enc = encode_coefficients(s.tree, s.coefficients, q);
     ASSERT_TRUE(enc.ok());
     const std::vector<uint8_t>& bytes = enc->bytes;
@@ -356,6 +436,18 @@ TEST(BitplaneCoder, RejectsBadArguments) {
   bad.parent.back() = static_cast<uint32_t>(bad.size());  // parent after the child
   EXPECT_EQ(encode_coefficients(bad, s.coefficients, {.step = 1e-3}).error().code,
             ErrorCode::kInvalidArgument);
+  // Neighbour contexts need the neighbour table, with entries in range.
+  CoefficientTree bare = s.tree;
+  bare.neighbours.clear();
+  EXPECT_EQ(encode_coefficients(bare, s.coefficients, {.step = 1e-3}).error().code,
+            ErrorCode::kInvalidArgument);
+  EXPECT_EQ(decode_coefficients(bare, std::vector<uint8_t>(8, 0), {.step = 1e-3}).error().code,
+            ErrorCode::kInvalidArgument);
+  EXPECT_TRUE(encode_coefficients(bare, s.coefficients, coding(3, 1e-3)).ok());
+  CoefficientTree far = s.tree;
+  far.neighbours.back() = static_cast<uint32_t>(far.size()) + 1;
+  EXPECT_EQ(encode_coefficients(far, s.coefficients, {.step = 1e-3}).error().code,
+            ErrorCode::kInvalidArgument);
   std::vector<Vec3d> nan = s.coefficients;
   nan[0].x = std::nan("");
   EXPECT_FALSE(encode_coefficients(s.tree, nan, {.step = 1e-3}).ok());
@@ -371,7 +463,8 @@ TEST(BitplaneCoder, EmptyStream) {
   EXPECT_TRUE(dec->complete);
 }
 
-// The layouts stream_layouts records are what make_layout computes from the streams' trees.
+// The layouts stream_layouts records are what make_layout computes from the streams' trees, and
+// each stream's neighbours are the whole tree's neighbours in that stream.
 TEST(StreamLayouts, LayoutsAreThoseOfTheTrees) {
   const testing::SrMesh sr = testing::subdivide(shapes::icosahedron(), 4, Predictor::kLazy);
   std::vector<uint32_t> labels(sr.hierarchy.face_count[1]);
@@ -381,7 +474,29 @@ TEST(StreamLayouts, LayoutsAreThoseOfTheTrees) {
     ASSERT_TRUE(t.ok()) << t.error().message;
     const auto layouts = codec::stream_layouts(sr.hierarchy, *t);
     ASSERT_GE(layouts.size(), 3u);
+    const CoefficientTree whole = coefficient_tree(sr.hierarchy);
+    const uint32_t n0 = sr.hierarchy.base_vertex_count();
+    size_t cut = 0;
     for (const codec::StreamLayout& l : layouts) {
+      std::map<uint32_t, uint32_t> entry_of;  // vertex -> entry of this stream
+      for (uint32_t k = 0; k < l.vertices.size(); ++k) entry_of[l.vertices[k]] = k;
+      for (uint32_t k = 0; k < l.vertices.size(); ++k) {
+        std::vector<uint32_t> expected, got;
+        for (int m = 0; m < kTreeNeighbours; ++m) {
+          const uint32_t q = whole.neighbours[kTreeNeighbours * (l.vertices[k] - n0) + m];
+          if (q == 0) continue;
+          const auto it = entry_of.find(q - 1 + n0);
+          if (it != entry_of.end())
+            expected.push_back(it->second + 1);
+          else
+            ++cut;
+          const uint32_t r = l.tree.neighbours[kTreeNeighbours * k + m];
+          if (r != 0) got.push_back(r);
+        }
+        std::sort(expected.begin(), expected.end());
+        std::sort(got.begin(), got.end());
+        ASSERT_EQ(got, expected) << l.id << " " << k;
+      }
       auto made = codec::make_layout(l.tree);
       ASSERT_TRUE(made.ok()) << made.error().message;
       EXPECT_EQ(l.layout.max_level, made->max_level);
@@ -393,6 +508,7 @@ TEST(StreamLayouts, LayoutsAreThoseOfTheTrees) {
         EXPECT_EQ(l.layout.runs[r].level, made->runs[r].level);
       }
     }
+    EXPECT_GT(cut, 0u);  // streams do cut neighbourhoods
   }
 }
 

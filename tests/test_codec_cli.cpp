@@ -7,6 +7,7 @@
 #include <random>
 
 #include "sr_test_util.h"
+#include "srwave/format.h"
 #include "srwave/mesh_io.h"
 #include "srwave/shapes.h"
 #include "test_support.h"
@@ -86,7 +87,7 @@ TEST(CodecCli, TangentWeightOption) {
     ASSERT_EQ(info.exit_code, 0) << info.err;
     const auto i = nlohmann::json::parse(info.out);
     EXPECT_EQ(i["tangent_weight"].get<double>(), std::stod(tau));
-    EXPECT_EQ(i["format_version"], 3);
+    EXPECT_EQ(i["format_version"], format::kContainerVersion);
   }
   EXPECT_GT(slurp(dir + "/t1.srw").size(), slurp(dir + "/t0.25.srw").size());
   for (const char* bad : {"0", "2", "-0.5", "nan"})

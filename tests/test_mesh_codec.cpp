@@ -613,8 +613,13 @@ TEST(MeshCodec, GoldenVersion2) {
   expect_golden_decodes("mesh_v2");
 }
 
-// Format version 3, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+// Format version 3 (no neighbour contexts), written by srwave before version 4.
 TEST(MeshCodec, GoldenVersion3) {
+  expect_golden_decodes("mesh_v3");
+}
+
+// Format version 4, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+TEST(MeshCodec, GoldenVersion4) {
   const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
   if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
     SrMesh small = half_rough_sphere(3);
@@ -623,20 +628,20 @@ TEST(MeshCodec, GoldenVersion3) {
     o.segment.min_patch_faces = 4;
     auto e = encode_mesh(small.hierarchy, small.positions, o);
     ASSERT_TRUE(e.ok());
-    std::ofstream(dir + "mesh_v3.srw", std::ios::binary) << e->file;
-    std::ofstream out(dir + "mesh_v3_decoded.txt");
+    std::ofstream(dir + "mesh_v4.srw", std::ios::binary) << e->file;
+    std::ofstream out(dir + "mesh_v4_decoded.txt");
     out.precision(17);
     for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
   }
-  expect_golden_decodes("mesh_v3");
+  expect_golden_decodes("mesh_v4");
   auto s = summarize_mesh_file(bytes_of([&] {
-    std::ifstream in(dir + "mesh_v3.srw", std::ios::binary);
+    std::ifstream in(dir + "mesh_v4.srw", std::ios::binary);
     std::stringstream b;
     b << in.rdbuf();
     return b.str();
   }()));
   ASSERT_TRUE(s.ok()) << s.error().message;
-  EXPECT_EQ(s->container_version, 3);
+  EXPECT_EQ(s->container_version, 4);
   EXPECT_EQ(s->tangent_weight, 0.125);
 }
 

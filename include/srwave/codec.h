@@ -25,10 +25,17 @@ namespace srwave {
 
 inline constexpr uint32_t kNoParent = UINT32_MAX;
 
-// The structure both sides know before any coefficient: parent and level of each entry.
+// Slots per entry in CoefficientTree::neighbours.
+inline constexpr int kTreeNeighbours = 4;
+
+// The structure both sides know before any coefficient: parent and level of each entry, and its
+// same-level neighbours for the contexts of format version 4.
 struct CoefficientTree {
   std::vector<uint32_t> parent;  // index of the parent entry (< own index) or kNoParent
   std::vector<uint8_t> level;    // 1..kMaxLevels
+  // kTreeNeighbours per entry: neighbour index + 1, 0 for an empty slot (any order). Empty when
+  // the tree has none (then only QuantizerOptions::neighbour_contexts = false codes with it).
+  std::vector<uint32_t> neighbours;
   size_t size() const { return level.size(); }
 };
 
@@ -36,6 +43,8 @@ struct CoefficientTree {
 // fine). Parent of odd vertex v on edge (a, b) of level j - 1: the end of (a, b) that is an odd
 // vertex of level j - 1 (the edge is half of a coarser edge); if both ends are odd (an edge
 // inside a coarse face), the odd vertex of the parallel coarse edge. Level-1 vertices have none.
+// Neighbours of v: the odd vertices of its level on the other edges of the one or two faces of
+// level j - 1 that hold its edge (two per face).
 CoefficientTree coefficient_tree(const SrHierarchy& hierarchy);
 
 // Odd-vertex coefficients of `data` (after analysis, global frame) in local frames computed from
@@ -51,6 +60,9 @@ struct QuantizerOptions {
   // How the stream is coded (not the quantiser itself, but both sides need it): true, since .srw
   // version 3, with the tangential pair decision of docs/codec.md; false for version 2 files.
   bool version3_coding = true;
+  // Since version 4: the entry and sign decisions also take their context from the tree's
+  // neighbours (docs/codec.md), which the tree must then have. False for older files.
+  bool neighbour_contexts = true;
 };
 
 enum class PassKind : uint8_t { kHeader = 0, kSignificance = 1, kRefinement = 2 };

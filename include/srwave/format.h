@@ -27,9 +27,11 @@ inline constexpr int kArithmeticMaxAdaptShift = 7;     // steady-state adaptatio
 // index a server can slice without decoding, then the chunk payloads in index order.
 inline constexpr char kContainerMagic[4] = {'S', 'R', 'W', 'V'};
 // Version 1: chunk types 1 to 4 (no codec payloads defined yet). Version 2: the codec payloads
-// of docs/format.md and chunk type 5 (distortion table). Version 3 (current): the same container;
-// the codec header adds the tangent weight (f32 at offset 32), in [kMinTangentWeight, 1].
-inline constexpr uint16_t kContainerVersion = 3;
+// of docs/format.md and chunk type 5 (distortion table). Version 3: the same container; the
+// codec header adds the tangent weight (f32 at offset 32), in [kMinTangentWeight, 1], and the
+// coefficient streams the tangential pair decision. Version 4 (current): the same layout; the
+// coefficient streams take contexts from same-level neighbours too (docs/codec.md).
+inline constexpr uint16_t kContainerVersion = 4;
 inline constexpr uint16_t kContainerOldestVersion = 1;
 // Version 2 header: magic, version, flags, chunk count, index bytes, CRC. Index entries: u8
 // type, varint part, varint stream + 2, varint length, u32 CRC (7 to 20 bytes).

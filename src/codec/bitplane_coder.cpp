@@ -27,6 +27,14 @@ Result<Layout> make_layout(const CoefficientTree& tree) {
     return make_error(ErrorCode::kInvalidArgument,
                       "coefficient tree: parent and level sizes differ");
   SRWAVE_TRY(check_tree_size(tree));
+  if (!tree.neighbours.empty()) {
+    if (tree.neighbours.size() != kTreeNeighbours * tree.size())
+      return make_error(ErrorCode::kInvalidArgument,
+                        "coefficient tree: neighbour table of the wrong size");
+    for (uint32_t q : tree.neighbours)
+      if (q > tree.size())
+        return make_error(ErrorCode::kInvalidArgument, "coefficient tree: neighbour out of range");
+  }
   Layout layout;
   // Raw pointers and the open run in locals: a decoder calls this once per stream.
   const uint8_t* const levels = tree.level.data();
@@ -57,6 +65,15 @@ Result<Layout> make_layout(const CoefficientTree& tree) {
 }
 
 namespace {
+
+// The neighbour table of a pass: the tree's with neighbour contexts, which it must then have.
+Result<const uint32_t*> pass_neighbours(const CoefficientTree& tree, const QuantizerOptions& q) {
+  if (!q.neighbour_contexts) return static_cast<const uint32_t*>(nullptr);
+  if (tree.neighbours.size() != kTreeNeighbours * tree.size())
+    return make_error(ErrorCode::kInvalidArgument,
+                      "coefficient tree: neighbour contexts need its neighbour table");
+  return tree.neighbours.data();
+}
 
 Status check_quantizer(const QuantizerOptions& q) {
   if (!(q.step > 0) || !std::isfinite(q.step))
@@ -230,6 +247,8 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
   auto resolved = layout_of(tree, known, &made);
   if (!resolved) return resolved.error();
   const Layout* const layout = *resolved;
+  auto neighbours = pass_neighbours(tree, quantizer);
+  if (!neighbours) return neighbours.error();
 
   PassesDecoded out;
   StreamStatus& st = out.status;
@@ -254,7 +273,8 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
 
   state.reset(tree.size());
   auto contexts = std::make_unique<Contexts>();
-  const PassContext x{tree, *layout, level_planes, state, *contexts, quantizer.version3_coding};
+  const PassContext x{
+      tree, *layout, level_planes, state, *contexts, quantizer.version3_coding, *neighbours};
   DecoderIo io(coder);
   for (int p = planes - 1; p >= 0; --p) {
     if (!significance_pass(io, x, p, out.stop)) {
@@ -342,6 +362,7 @@ struct StreamEncoder::State {
   EncodedCoefficients out;
   double q2 = 0, left = 0;
   bool version3_coding = true;
+  const uint32_t* neighbours = nullptr;  // pass_neighbours()
   int next = -1;
 
   void record(int plane, PassKind pass) {
@@ -366,6 +387,8 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
   if (!resolved) return resolved.error();
   if (coefficients.size() != tree.size())
     return make_error(ErrorCode::kInvalidArgument, "coefficient count differs from the tree");
+  auto neighbours = pass_neighbours(tree, quantizer);
+  if (!neighbours) return neighbours.error();
   s_ = std::make_unique<State>();
   State& st = *s_;
   st.layout = made ? std::move(made->value()) : **resolved;
@@ -410,6 +433,7 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
   }
   st.q2 = quantizer.step * quantizer.step;
   st.version3_coding = quantizer.version3_coding;
+  st.neighbours = *neighbours;
   out.initial_distortion = initial * st.q2;
   for (int j = 1; j <= st.layout.max_level; ++j) {
     if (!st.layout.present[j]) continue;
@@ -430,8 +454,8 @@ void StreamEncoder::code_plane() {
   State& st = *s_;
   const int p = st.next;
   if (p < 0) return;
-  const PassContext x{*st.tree,       st.layout,   st.out.level_planes,
-                      st.plane_state, st.contexts, st.version3_coding};
+  const PassContext x{*st.tree,    st.layout,          st.out.level_planes, st.plane_state,
+                      st.contexts, st.version3_coding, st.neighbours};
   uint32_t stop = 0;
   significance_pass(st.io, x, p, stop);
   st.record(p, PassKind::kSignificance);

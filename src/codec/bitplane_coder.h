@@ -23,14 +23,18 @@ inline constexpr int kParentStates = 4;  // none, insignificant, significant rec
 inline constexpr int kLevelBuckets = 4;  // finest level, finest - 1, finest - 2, coarser
 inline constexpr int kPlaneBuckets = 3;  // first plane of the level, second, later
 inline constexpr int kOtherStates = 3;   // 0, 1, 2 other components of the entry significant
+// Version 4: neighbours with something significant (0, 1, 2 or more), and the vote of the
+// neighbours' normal signs (none or tied, positive, negative) for the sign of the normal.
+inline constexpr int kNeighbourStates = 3;
+inline constexpr int kNeighbourSignStates = 3;
 
 struct Contexts {
-  BitModel vertex[kParentStates * kLevelBuckets * kPlaneBuckets];
+  BitModel vertex[kNeighbourStates * kParentStates * kLevelBuckets * kPlaneBuckets];
   // "The tangent or the bitangent becomes significant" (version 3): parent's tangential state
   // (the more significant of its two) x normal significant (no, yes) x level x plane bucket.
   BitModel tangential[kParentStates * 2 * kLevelBuckets * kPlaneBuckets];
   BitModel significance[3 * kParentStates * kOtherStates * kLevelBuckets * kPlaneBuckets];
-  BitModel sign[3 * 3];
+  BitModel sign[3 * 3 * kNeighbourSignStates];
   BitModel refinement[3 * 2];
 };
 
@@ -63,6 +67,12 @@ struct PlaneState {
   // components' planes), kInsignificant before. One byte tells a pass what it needs of an
   // entry that has nothing significant, and of the parent's state for the entry decision.
   uint8_t* entry_plane = nullptr;  // 1 guard byte before it (kNoParentPlane)
+  // Version 4, kept up to date by the entries that become significant (each pushes to its
+  // neighbours once, where a decision reading its neighbours would read them at every plane):
+  // per entry two bytes, how many neighbours have something significant and (int8_t) the sum
+  // of their normals' signs (+1 positive, -1 negative). One guard entry before it, which empty
+  // neighbour slots (index 0) write to and no decision reads.
+  uint8_t* neighbourhood = nullptr;
   size_t entries = 0;
 
   explicit PlaneState(size_t n = 0) { reset(n); }
@@ -80,15 +90,17 @@ struct PlaneState {
     significant_plane = reinterpret_cast<uint8_t*>(magnitude + 3 * capacity_) + 3;
     negative = significant_plane + 3 * capacity_;
     entry_plane = negative + 3 * capacity_ + 1;
+    neighbourhood = entry_plane + capacity_ + 2;
     std::fill_n(significant_plane - 3, 3, kNoParentPlane);
     entry_plane[-1] = kNoParentPlane;
     std::fill_n(significant_plane, 3 * n, kInsignificant);
     std::fill_n(entry_plane, n, kInsignificant);
+    std::fill_n(neighbourhood - 2, 2 * n + 2, uint8_t{0});
   }
 
  private:
-  static constexpr size_t kEntryBytes = 3 * sizeof(int32_t) + 3 + 3 + 1;
-  static constexpr size_t kGuardBytes = 3 + 1;
+  static constexpr size_t kEntryBytes = 3 * sizeof(int32_t) + 3 + 3 + 1 + 2;
+  static constexpr size_t kGuardBytes = 3 + 1 + 2;
   srwave::detail::FreshArray<int32_t> block_;
   size_t capacity_ = 0;
 };
@@ -100,6 +112,8 @@ struct PassContext {
   PlaneState& state;
   Contexts& contexts;
   bool tangential_pairs = true;  // QuantizerOptions::version3_coding
+  // tree.neighbours with QuantizerOptions::neighbour_contexts, else null.
+  const uint32_t* neighbours = nullptr;
 };
 
 // Parent state from the parent's significance plane sp (of one component, or of the entry
@@ -117,6 +131,16 @@ inline uint8_t tangential_plane(uint8_t tangent, uint8_t bitangent) {
   return std::max(tangent, bitangent);
 }
 
+// Version 4's neighbour states: significant neighbours 0, 1, 2 or more; the vote of the
+// neighbours' normal signs, 0 none or tied, 1 more positive, 2 more negative.
+inline int neighbour_state(uint8_t significant_neighbours) {
+  return std::min<int>(significant_neighbours, kNeighbourStates - 1);
+}
+inline int neighbour_sign_state(uint8_t vote_byte) {
+  const auto vote = static_cast<int8_t>(vote_byte);
+  return (vote > 0) + 2 * (vote < 0);
+}
+
 // The first entry in [i, end) with something significant (entry_plane not kInsignificant),
 // reading eight entries at a time: most entries have nothing significant in the first planes.
 inline uint32_t skip_insignificant(const uint8_t* entry_plane, uint32_t i, uint32_t end) {
@@ -130,6 +154,19 @@ inline uint32_t skip_insignificant(const uint8_t* entry_plane, uint32_t i, uint3
   }
   while (i < end && entry_plane[i] == kInsignificant) ++i;
   return i;
+}
+
+// Entry i has become significant (first: its first component) or its normal has, with this
+// sign vote (int8_t -1 or +1 mod 256, 0 for another component): what its neighbours count.
+// Out of line: the pass's hot path keeps its registers.
+[[gnu::noinline]] inline void push_to_neighbours(const PassContext& x, uint32_t i, uint8_t first,
+                                                 uint8_t vote) {
+  const uint32_t* q = x.neighbours + kTreeNeighbours * size_t{i};
+  uint8_t* const push = x.state.neighbourhood - 2;  // indexed by 2 (neighbour + 1)
+  for (int k = 0; k < kTreeNeighbours; ++k) {
+    push[2 * q[k]] += first;
+    push[2 * q[k] + 1] += vote;
+  }
 }
 
 // A pass works on a local copy of the bit source (moved in and back): a local whose address
@@ -168,6 +205,9 @@ template <class Io>
   uint8_t* const entry_plane = x.state.entry_plane;
   int32_t* const magnitude = x.state.magnitude;
   const uint32_t* const parents = x.tree.parent.data();
+  // Indexed by neighbour + 1 (0 for an empty slot: the guards).
+  const uint32_t* const neighbours = x.neighbours;
+  const uint8_t* const neighbourhood = x.state.neighbourhood;
   // Indexed by parent + 1 (0 for kNoParent: the guards, kNoParentPlane).
   const uint8_t* const parent_entry_plane = entry_plane - 1;
   const uint8_t* const parent_sig = sig - 3;
@@ -176,13 +216,16 @@ template <class Io>
   const int max_level = x.layout.max_level;
   const bool pairs = x.tangential_pairs;
   // Per significance plane of a parent, for this plane: the offset of its parent_state()'s
-  // models (state 0 for no parent), entry decision and component c's: a load instead of two
-  // compares and the index arithmetic.
+  // models (state 0 for no parent), entry decision (per count of significant neighbours, at most
+  // kTreeNeighbours, too) and component c's: a load instead of compares and index arithmetic.
   constexpr int kBuckets = kLevelBuckets * kPlaneBuckets;  // models per (state, ...) context
-  uint16_t entry_offset_of[256], tangential_offset_of[256], component_offset_of[3][256];
+  uint16_t entry_offset_of[kTreeNeighbours + 1][256], tangential_offset_of[256],
+      component_offset_of[3][256];
   for (int sp = 0; sp < 256; ++sp) {
     const int ps = sp == kNoParentPlane ? 0 : parent_state(static_cast<uint8_t>(sp), plane);
-    entry_offset_of[sp] = static_cast<uint16_t>(ps * kBuckets);
+    for (int n = 0; n <= kTreeNeighbours; ++n)
+      entry_offset_of[n][sp] = static_cast<uint16_t>(
+          (neighbour_state(static_cast<uint8_t>(n)) * kParentStates + ps) * kBuckets);
     tangential_offset_of[sp] = static_cast<uint16_t>(ps * 2 * kBuckets);
     for (int c = 0; c < 3; ++c)
       component_offset_of[c][sp] =
@@ -196,8 +239,9 @@ template <class Io>
     BitModel* const vertex_models = ctx.vertex + lb * kPlaneBuckets + pb;
     BitModel* const significance_models = ctx.significance + lb * kPlaneBuckets + pb;
     BitModel* const tangential_models = ctx.tangential + lb * kPlaneBuckets + pb;
-    // Entry i; false when the bit source stopped.
-    auto entry = [&](auto checked, uint32_t i) -> bool {
+    // Entry i; false when the bit source stopped. Inlined by force: the compiler's own choice
+    // (a call per entry) cost 30 % more instructions.
+    auto entry = [&](auto checked, uint32_t i) __attribute__((always_inline))->bool {
       constexpr bool kChecked = decltype(checked)::value;
       const uint32_t base = 3 * i;
       const uint32_t p = parents[i] + 1;
@@ -206,8 +250,8 @@ template <class Io>
       bool implied = false;
       if (entry_plane[i] == kInsignificant) {
         // One decision for the usual case: the whole entry stays insignificant. Context: the
-        // parent's state, the maximum over its components.
-        BitModel& m = vertex_models[entry_offset_of[parent_entry_plane[p]]];
+        // parent's state, the maximum over its components, and (version 4) the neighbours'.
+        BitModel& m = vertex_models[entry_offset_of[neighbourhood[2 * i]][parent_entry_plane[p]]];
         const bool any = io.code_any(m, i, plane, checked);
         if (kChecked && io.stopped()) return stop = base, false;
         if (!any) return true;
@@ -245,11 +289,17 @@ template <class Io>
         }
         if (!bit) continue;
         pair_pending = false;
-        // Sign context: the parent's sign where the parent's component is significant.
-        const int sign_state = parent_sp < kNoParentPlane ? 1 + parent_neg[3 * p + c] : 0;
-        const bool negative = io.code_sign(ctx.sign[c * 3 + sign_state], base + c, checked);
+        // Sign context: the parent's sign where the parent's component is significant, and
+        // (version 4, the normal only) the vote of the neighbours' normal signs.
+        const int parent_sign = parent_sp < kNoParentPlane ? 1 + parent_neg[3 * p + c] : 0;
+        const int neighbour_sign = c == 0 ? neighbour_sign_state(neighbourhood[2 * i + 1]) : 0;
+        BitModel& sign_model =
+            ctx.sign[(c * 3 + parent_sign) * kNeighbourSignStates + neighbour_sign];
+        const bool negative = io.code_sign(sign_model, base + c, checked);
         if (kChecked && io.stopped()) return stop = base + c, false;
         sp[c] = static_cast<uint8_t>(plane);
+        if (neighbours && (count == 0 || c == 0))
+          push_to_neighbours(x, i, count == 0, c != 0 ? 0 : negative ? 0xFF : 1);
         if (count == 0) entry_plane[i] = static_cast<uint8_t>(plane);
         neg[base + c] = negative;
         magnitude[base + c] = int32_t{1} << plane;

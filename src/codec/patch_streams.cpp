@@ -94,6 +94,33 @@ std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransf
       link(centre[2], m[1]);
     }
   }
+  // Neighbours (for_each_face_sibling's pairs, patch_streams.h) in the same stream only: the
+  // others are decoded independently. Face by face, each vertex gets the face's two others of
+  // its stream in its first free pair of slots (a vertex is on at most two faces of its parent
+  // level): the first pair is free while its first slot is.
+  std::vector<uint32_t*> neighbours(slots.size());
+  for (size_t k = 0; k < slots.size(); ++k) {
+    CoefficientTree& tree = slots[k].tree;
+    srwave::detail::assign_fresh(tree.neighbours, size_t{kTreeNeighbours} * tree.size(), 0u);
+    neighbours[k] = tree.neighbours.data();
+  }
+  auto add = [&](uint32_t slot, uint32_t entry, uint32_t a, uint32_t b) {
+    uint32_t* row = neighbours[slot] + size_t{kTreeNeighbours} * entry;
+    row += row[0] == 0 ? 0 : 2;
+    row[0] = a ? a : b;
+    row[1] = a ? b : 0;
+  };
+  for (int j = 0; j < h.levels(); ++j) {
+    const uint32_t* odd = h.edge_vertex[j].data();
+    for (size_t f = 0; f < h.face_count[j]; ++f, odd += 3) {
+      const uint32_t s0 = slot_of(odd[0]), s1 = slot_of(odd[1]), s2 = slot_of(odd[2]);
+      const uint32_t e0 = local_index[odd[0] - first], e1 = local_index[odd[1] - first],
+                     e2 = local_index[odd[2] - first];
+      add(s0, e0, s1 == s0 ? e1 + 1 : 0, s2 == s0 ? e2 + 1 : 0);
+      add(s1, e1, s0 == s1 ? e0 + 1 : 0, s2 == s1 ? e2 + 1 : 0);
+      add(s2, e2, s0 == s2 ? e0 + 1 : 0, s1 == s2 ? e1 + 1 : 0);
+    }
+  }
   std::vector<StreamLayout> out;
   for (StreamLayout& s : slots)
     if (!s.vertices.empty()) out.push_back(std::move(s));
