@@ -16,7 +16,8 @@ namespace srwave::codec {
 
 int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> positions,
                               std::span<const RdCurve> curves, const Allocation& a,
-                              const EncodedBase& current, std::vector<uint8_t>* chosen_bytes) {
+                              const EncodedBase& current, double tangent_weight,
+                              std::vector<uint8_t>* chosen_bytes) {
   // Everything coded: the error stays on the base vertices. Else the fine details near a base
   // vertex, which would absorb its error, are mostly cut (their coded precision is coarser than
   // that error): it spreads with the synthesis gain of every level, and the coded coarse details
@@ -25,7 +26,14 @@ int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> posit
   bool everything = true;
   for (uint32_t s = 0; s < curves.size(); ++s)
     everything = everything && a.stream_bytes(curves, s) >= curves[s].bytes.back();
-  const double gain = everything ? 1.0 : 2 * butterfly_synthesis_gain(h.levels());
+  // The allocation's distortions are of weighted coefficients, whose tangential components are
+  // scaled by the tangent weight (docs/codec.md, step 5): a tangential error moves the surface
+  // little. Draco's rounding error is isotropic, a third of it along the normal, so it counts
+  // (1 + 2 tau^2) / 3 of its squared size (lion-head at Draco's 10-bit PSNR: 0.702 -> see
+  // docs/rd_settings.md; the unweighted error kept 1-2 bits too many).
+  const double isotropic = (1 + 2 * tangent_weight * tangent_weight) / 3;
+  const double gain =
+      isotropic * (everything ? 1.0 : 2 * butterfly_synthesis_gain(h.levels()));
   const double slope = a.taken.empty() ? INFINITY : a.taken.back().slope;
 
   const DracoBase grid = draco_base(h, positions);

@@ -505,7 +505,8 @@ int Encoder::choose_base_bits(uint64_t budget) {
   const uint64_t coefficients =
       budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
   return choose_base_position_bits(input_h_, input_positions_, curves,
-                                   allocate(curves, coefficients), base_, &chosen_base_bytes_);
+                                   allocate(curves, coefficients), base_, tangent_weight_,
+                                   &chosen_base_bytes_);
 }
 
 void Encoder::write_fixed_chunks() {
