@@ -29,8 +29,8 @@ int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> posit
   // The allocation's distortions are of weighted coefficients, whose tangential components are
   // scaled by the tangent weight (docs/codec.md, step 5): a tangential error moves the surface
   // little. Draco's rounding error is isotropic, a third of it along the normal, so it counts
-  // (1 + 2 tau^2) / 3 of its squared size (lion-head at Draco's 10-bit PSNR: 0.702 -> see
-  // docs/rd_settings.md; the unweighted error kept 1-2 bits too many).
+  // (1 + 2 tau^2) / 3 of its squared size. Lion-head remeshed at 9145 bytes: base 2643 -> 2195
+  // bytes, vertex PSNR 71.23 -> 71.95 dB (docs/rd_settings.md).
   const double isotropic = (1 + 2 * tangent_weight * tangent_weight) / 3;
   const double gain =
       isotropic * (everything ? 1.0 : 2 * butterfly_synthesis_gain(h.levels()));
