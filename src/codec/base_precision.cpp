@@ -32,8 +32,7 @@ int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> posit
   // (1 + 2 tau^2) / 3 of its squared size. Lion-head remeshed at 9145 bytes: base 2643 -> 2195
   // bytes, vertex PSNR 71.23 -> 71.95 dB (docs/rd_settings.md).
   const double isotropic = (1 + 2 * tangent_weight * tangent_weight) / 3;
-  const double gain =
-      isotropic * (everything ? 1.0 : 2 * butterfly_synthesis_gain(h.levels()));
+  const double gain = isotropic * (everything ? 1.0 : 2 * butterfly_synthesis_gain(h.levels()));
   const double slope = a.taken.empty() ? INFINITY : a.taken.back().slope;
 
   const DracoBase grid = draco_base(h, positions);
