@@ -94,8 +94,8 @@ std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransf
       link(centre[2], m[1]);
     }
   }
-  // Neighbours (for_each_face_sibling's pairs, patch_streams.h) in the same stream only: the
-  // others are decoded independently. Face by face, each vertex gets the face's two others of
+  // Neighbours by coefficient_tree's rule (codec.h), in the same stream only: the others are
+  // decoded independently. Face by face, each vertex gets the face's two others of
   // its stream in its first free pair of slots (a vertex is on at most two faces of its parent
   // level): the first pair is free while its first slot is.
   std::vector<uint32_t*> neighbours(slots.size());
