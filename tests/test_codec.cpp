@@ -465,15 +465,22 @@ TEST(BitplaneCoder, EmptyStream) {
 
 // The layouts stream_layouts records are what make_layout computes from the streams' trees, and
 // each stream's neighbours are the whole tree's neighbours in that stream.
+// Three patches at level 1 (global, border and patch streams), and one patch at level 0 (a
+// single stream with every odd vertex, which has its own path).
 TEST(StreamLayouts, LayoutsAreThoseOfTheTrees) {
   const testing::SrMesh sr = testing::subdivide(shapes::icosahedron(), 4, Predictor::kLazy);
   std::vector<uint32_t> labels(sr.hierarchy.face_count[1]);
   for (uint32_t f = 0; f < labels.size(); ++f) labels[f] = f % 3;
-  for (BorderRule rule : {BorderRule::kNoPB, BorderRule::kPB, BorderRule::kPBSym}) {
-    auto t = build_patch_transform(sr.hierarchy, 1, labels, rule);
+  const std::vector<uint32_t> one_patch(sr.hierarchy.face_count[0], 0);
+  for (int variant = 0; variant < 4; ++variant) {
+    const bool single = variant == 3;
+    const BorderRule rule = single ? BorderRule::kPBSym : static_cast<BorderRule>(variant);
+    auto t = single ? build_patch_transform(sr.hierarchy, 0, one_patch, rule)
+                    : build_patch_transform(sr.hierarchy, 1, labels, rule);
     ASSERT_TRUE(t.ok()) << t.error().message;
     const auto layouts = codec::stream_layouts(sr.hierarchy, *t);
-    ASSERT_GE(layouts.size(), 3u);
+    ASSERT_EQ(layouts.size() == 1, single);
+    ASSERT_GE(layouts.size(), single ? 1u : 3u);
     const CoefficientTree whole = coefficient_tree(sr.hierarchy);
     const uint32_t n0 = sr.hierarchy.base_vertex_count();
     size_t cut = 0;
@@ -508,7 +515,7 @@ TEST(StreamLayouts, LayoutsAreThoseOfTheTrees) {
         EXPECT_EQ(l.layout.runs[r].level, made->runs[r].level);
       }
     }
-    EXPECT_GT(cut, 0u);  // streams do cut neighbourhoods
+    EXPECT_EQ(cut > 0, !single);  // several streams cut neighbourhoods
   }
 }
 

@@ -110,7 +110,25 @@ std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransf
     row[0] = a ? a : b;
     row[1] = a ? b : 0;
   };
-  for (int j = 0; j < h.levels(); ++j) {
+  // One stream with every odd vertex (one patch, no borders: the usual single-cluster file): its
+  // entries are the vertices in id order, so no stream or index lookups.
+  const auto whole = std::find(fill.begin(), fill.end(), end - first);
+  if (whole != fill.end() && end > first) {
+    uint32_t* const n = neighbours[whole - fill.begin()];
+    auto put = [n](uint32_t entry, uint32_t a, uint32_t b) {
+      uint32_t* row = n + size_t{kTreeNeighbours} * entry;
+      row += row[0] == 0 ? 0 : 2;
+      row[0] = a, row[1] = b;
+    };
+    for (int j = 0; j < h.levels(); ++j) {
+      const uint32_t* odd = h.edge_vertex[j].data();
+      for (size_t f = 0; f < h.face_count[j]; ++f, odd += 3) {
+        const uint32_t e0 = odd[0] - first, e1 = odd[1] - first, e2 = odd[2] - first;
+        put(e0, e1 + 1, e2 + 1), put(e1, e0 + 1, e2 + 1), put(e2, e0 + 1, e1 + 1);
+      }
+    }
+  }
+  for (int j = 0; j < h.levels() && whole == fill.end(); ++j) {
     const uint32_t* odd = h.edge_vertex[j].data();
     for (size_t f = 0; f < h.face_count[j]; ++f, odd += 3) {
       const uint32_t s0 = slot_of(odd[0]), s1 = slot_of(odd[1]), s2 = slot_of(odd[2]);
