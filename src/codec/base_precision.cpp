@@ -21,8 +21,9 @@ int choose_base_position_bits(const SrHierarchy& h, std::span<const Vec3d> posit
   // Everything coded: the error stays on the base vertices. Else the fine details near a base
   // vertex, which would absorb its error, are mostly cut (their coded precision is coarser than
   // that error): it spreads with the synthesis gain of every level, and the coded coarse details
-  // spend bytes on it, about as much again (the factor 2 is measured: on fandisk and elephant
-  // at three rates each this picks the best of 10..16 bits or one within 0.1 dB, docs/codec.md).
+  // spend bytes on it, about as much again (the factor 2 is measured, before the isotropic
+  // weight below: on fandisk and elephant at three rates each it picked the best of 10..16 bits
+  // or one within 0.1 dB, docs/codec.md; 1 and 0.5 tried since, docs/rd_settings.md).
   bool everything = true;
   for (uint32_t s = 0; s < curves.size(); ++s)
     everything = everything && a.stream_bytes(curves, s) >= curves[s].bytes.back();
