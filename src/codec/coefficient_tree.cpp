@@ -1,6 +1,7 @@
 // The coefficient tree of an SR hierarchy and local-frame coefficients in tree order.
 #include <string>
 
+#include "codec/patch_streams.h"
 #include "srwave/codec.h"
 #include "srwave/wavelet.h"
 
@@ -39,20 +40,8 @@ CoefficientTree coefficient_tree(const SrHierarchy& h) {
       }
     }
   }
-  // Neighbours: each odd vertex of level j + 1 gets the two others of each face of level j on
-  // its edge (one or two faces), as entry + 1.
   tree.neighbours.assign(size_t{kTreeNeighbours} * odd, 0);
-  std::vector<uint8_t> count(odd, 0);
-  for (int j = 0; j < h.levels(); ++j) {
-    const uint32_t* m = h.edge_vertex[j].data();  // per halfedge 3 f + k of level j
-    for (size_t f = 0; f < h.face_count[j]; ++f, m += 3)
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t v = m[k] - n0;
-        uint32_t* row = tree.neighbours.data() + size_t{kTreeNeighbours} * v;
-        row[count[v]++] = m[(k + 1) % 3] - n0 + 1;
-        row[count[v]++] = m[(k + 2) % 3] - n0 + 1;
-      }
-  }
+  codec::fill_all_neighbours(h, tree.neighbours.data());
   return tree;
 }
 

@@ -12,6 +12,30 @@
 
 namespace srwave::codec {
 
+namespace {
+// A vertex's first free pair of neighbour slots, given that it is on at most two faces of its
+// parent level and a face writes its first slot before its second: the first pair while its
+// first slot is empty.
+uint32_t* free_pair(uint32_t* row) {
+  return row + (row[0] == 0 ? 0 : 2);
+}
+}  // namespace
+
+void fill_all_neighbours(const SrHierarchy& h, uint32_t* rows) {
+  const uint32_t first = h.vertex_count[0];
+  auto put = [rows](uint32_t entry, uint32_t a, uint32_t b) {
+    uint32_t* pair = free_pair(rows + size_t{kTreeNeighbours} * entry);
+    pair[0] = a, pair[1] = b;
+  };
+  for (int j = 0; j < h.levels(); ++j) {
+    const uint32_t* odd = h.edge_vertex[j].data();  // per halfedge 3 f + k of level j
+    for (size_t f = 0; f < h.face_count[j]; ++f, odd += 3) {
+      const uint32_t e0 = odd[0] - first, e1 = odd[1] - first, e2 = odd[2] - first;
+      put(e0, e1 + 1, e2 + 1), put(e1, e0 + 1, e2 + 1), put(e2, e0 + 1, e1 + 1);
+    }
+  }
+}
+
 std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransform& t) {
   const uint32_t first = h.vertex_count[0], end = h.total_vertex_count();
   // Stream slot: 0 global, 1 border, 2 + p patch p.
@@ -95,39 +119,24 @@ std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransf
     }
   }
   // Neighbours by coefficient_tree's rule (codec.h), in the same stream only: the others are
-  // decoded independently. Face by face, each vertex gets the face's two others of
-  // its stream in its first free pair of slots (a vertex is on at most two faces of its parent
-  // level): the first pair is free while its first slot is.
+  // decoded independently.
   std::vector<uint32_t*> neighbours(slots.size());
   for (size_t k = 0; k < slots.size(); ++k) {
     CoefficientTree& tree = slots[k].tree;
     srwave::detail::assign_fresh(tree.neighbours, size_t{kTreeNeighbours} * tree.size(), 0u);
     neighbours[k] = tree.neighbours.data();
   }
-  auto add = [&](uint32_t slot, uint32_t entry, uint32_t a, uint32_t b) {
-    uint32_t* row = neighbours[slot] + size_t{kTreeNeighbours} * entry;
-    row += row[0] == 0 ? 0 : 2;
-    row[0] = a ? a : b;
-    row[1] = a ? b : 0;
-  };
   // One stream with every odd vertex (one patch, no borders: the usual single-cluster file): its
-  // entries are the vertices in id order, so no stream or index lookups.
+  // entries are the vertices in id order, the whole tree's rows.
   const auto whole = std::find(fill.begin(), fill.end(), end - first);
-  if (whole != fill.end() && end > first) {
-    uint32_t* const n = neighbours[whole - fill.begin()];
-    auto put = [n](uint32_t entry, uint32_t a, uint32_t b) {
-      uint32_t* row = n + size_t{kTreeNeighbours} * entry;
-      row += row[0] == 0 ? 0 : 2;
-      row[0] = a, row[1] = b;
-    };
-    for (int j = 0; j < h.levels(); ++j) {
-      const uint32_t* odd = h.edge_vertex[j].data();
-      for (size_t f = 0; f < h.face_count[j]; ++f, odd += 3) {
-        const uint32_t e0 = odd[0] - first, e1 = odd[1] - first, e2 = odd[2] - first;
-        put(e0, e1 + 1, e2 + 1), put(e1, e0 + 1, e2 + 1), put(e2, e0 + 1, e1 + 1);
-      }
-    }
-  }
+  if (whole != fill.end()) fill_all_neighbours(h, neighbours[whole - fill.begin()]);
+  // Else face by face, each vertex gets those of the face's two others in its stream (a or b, 0
+  // when in another stream).
+  auto add = [&](uint32_t slot, uint32_t entry, uint32_t a, uint32_t b) {
+    uint32_t* pair = free_pair(neighbours[slot] + size_t{kTreeNeighbours} * entry);
+    pair[0] = a ? a : b;
+    pair[1] = a ? b : 0;
+  };
   for (int j = 0; j < h.levels() && whole == fill.end(); ++j) {
     const uint32_t* odd = h.edge_vertex[j].data();
     for (size_t f = 0; f < h.face_count[j]; ++f, odd += 3) {

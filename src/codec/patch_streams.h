@@ -22,6 +22,10 @@ struct StreamLayout {
   Layout layout;  // make_layout(tree), known from the construction
 };
 
+// The neighbour rows (CoefficientTree::neighbours, entry + 1) of a tree holding every odd vertex
+// of `h` in id order, written into `rows` (zeros on entry, kTreeNeighbours per odd vertex).
+void fill_all_neighbours(const SrHierarchy& h, uint32_t* rows);
+
 // Non-empty streams in file order: global, border, patches 0..P-1.
 std::vector<StreamLayout> stream_layouts(const SrHierarchy& h, const PatchTransform& transform);
 
