@@ -150,12 +150,13 @@ Sample make_sample(int base_levels, int levels, double noise) {
   return s;
 }
 
-// The stream coding of .srw format version 2, 3 or 4 (the current one) with this quantiser.
+// The stream coding of .srw format version 2, 3, 4 or 5 (the current one) with this quantiser.
 QuantizerOptions coding(int version, double step, double rounding = 0) {
   return {.step = step,
           .rounding = rounding,
           .version3_coding = version >= 3,
-          .neighbour_contexts = version >= 4};
+          .neighbour_contexts = version >= 4,
+          .quiet_groups = version >= 5};
 }
 
 double squared_error(std::span<const Vec3d> a, std::span<const Vec3d> b) {
@@ -309,9 +310,47 @@ TEST(BitplaneCoder, NeighbourContextsShortenClusteredDetail) {
               v4->truncation_points.back().distortion, 1e-9 * v4->initial_distortion);
 }
 
+// Detail on a small part of the surface (a bump), nothing elsewhere: most groups of four
+// entries stay quiet for many planes, and one decision codes each of them (version 5).
+TEST(BitplaneCoder, QuietGroupsShortenSparseDetail) {
+  Sample s = make_sample(1, 4, 0);
+  {
+    testing::SrMesh& sr = s.sr;
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (Vec3d& p : sr.positions)
+      if (p.z > 0.8) p = p * (1 + 0.01 * u(rng));
+    std::vector<Vec3d> data = sr.positions;
+    analyze(sr.hierarchy, build_stencils(sr.hierarchy, Predictor::kButterfly), data);
+    s.coefficients = local_coefficients(sr.hierarchy, sr.positions, data);
+  }
+  auto v5 = encode_coefficients(s.tree, s.coefficients, coding(5, 1e-5));
+  auto v4 = encode_coefficients(s.tree, s.coefficients, coding(4, 1e-5));
+  ASSERT_TRUE(v5.ok() && v4.ok());
+  ASSERT_EQ(v5->truncation_points.size(), v4->truncation_points.size());
+  RecordProperty("v4_bytes", static_cast<int>(v4->bytes.size()));
+  RecordProperty("v5_bytes", static_cast<int>(v5->bytes.size()));
+  // The same passes (same distortion at each point) in fewer bytes: 2-4 % in the first
+  // kilobyte, where most of the surface is still quiet.
+  for (size_t k = 0; k < v5->truncation_points.size(); ++k) {
+    const TruncationPoint &a = v5->truncation_points[k], &b = v4->truncation_points[k];
+    EXPECT_EQ(a.distortion, b.distortion) << k;
+    if (b.bytes > 300) {
+      EXPECT_LT(a.bytes, b.bytes) << k;
+    }
+    if (b.bytes > 300 && b.bytes < 1000) {
+      EXPECT_LT(a.bytes, b.bytes * 985 / 1000) << k;
+    }
+  }
+  auto dec = decode_coefficients(s.tree, v5->bytes, coding(5, 1e-5));
+  ASSERT_TRUE(dec.ok() && dec->complete);
+  EXPECT_NEAR(squared_error(dec->coefficients, s.coefficients),
+              v5->truncation_points.back().distortion, 1e-9 * v5->initial_distortion);
+}
+
 TEST(BitplaneCoder, EveryPrefixIsACoarserQuantisation) {
   const Sample s = make_sample(0, 3, 0.02);
-  for (int version : {4, 3, 2}) {
+  for (int version : {5, 4, 3, 2}) {
     const QuantizerOptions q = coding(version, 1e-3);
     auto enc = encode_coefficients(s.tree, s.coefficients, q);
     ASSERT_TRUE(enc.ok());

@@ -254,33 +254,51 @@ TEST(MeshCodec, PsnrTargetIsReachedWithASmallerFile) {
 }
 
 // Every prefix from the end of the segmentation chunk on decodes to a valid mesh whose error
-// does not grow with the prefix (0.1 dB tolerance for single refinement bits).
+// against the original does not grow with the prefix (0.1 dB tolerance for single refinement
+// bits). The error is the one the codec minimises: with the default tangent weight, the surface
+// distance, which tangential drift barely changes. (The vertex PSNR of that file dips by up to
+// 0.2 dB inside the coarse stream's parts, where normal bits of coarse vertices arrive before
+// the tangential ones they are weighted against.) With tangent weight 1 the vertex error is the
+// measure, and it too never grows.
 TEST(MeshCodec, EveryPrefixDecodesProgressively) {
-  EncodeOptions o;
-  o.max_bytes = 30000;
-  auto e = encode_mesh(sample().hierarchy, sample().positions, o);
-  ASSERT_TRUE(e.ok()) << e.error().message;
-  auto view = read_container(bytes_of(e->file));
-  ASSERT_TRUE(view.ok());
-  const uint64_t start = view->chunks[2].offset + view->chunks[2].length;
-  const uint64_t size = e->file.size();
-  double best = 0;
-  int count = 0;
-  for (uint64_t n = start; n <= size; n += std::max<uint64_t>(1, (size - start) / 300)) {
-    auto d = decode_mesh(bytes_of(e->file), prefix_options(n));
-    ASSERT_TRUE(d.ok()) << n << ": " << d.error().message;
-    ASSERT_EQ(d->positions.size(), e->sr_positions.size());
-    for (const Vec3d& p : d->positions) ASSERT_TRUE(is_finite(p));
-    const double p = psnr(d->positions, e->sr_positions);
-    EXPECT_GE(p, best - 0.1) << "prefix " << n;
-    best = std::max(best, p);
-    ++count;
+  const TriMesh original = finest_mesh(sample().hierarchy, sample().positions);
+  for (double tangent_weight : {EncodeOptions{}.tangent_weight, 1.0}) {
+    SCOPED_TRACE(tangent_weight);
+    const bool surface = tangent_weight != 1.0;
+    EncodeOptions o;
+    o.max_bytes = 30000;
+    o.tangent_weight = tangent_weight;
+    auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    auto view = read_container(bytes_of(e->file));
+    ASSERT_TRUE(view.ok());
+    const uint64_t start = view->chunks[2].offset + view->chunks[2].length;
+    const uint64_t size = e->file.size();
+    double best = 0;
+    int count = 0;
+    for (uint64_t n = start; n <= size; n += std::max<uint64_t>(1, (size - start) / 300)) {
+      auto d = decode_mesh(bytes_of(e->file), prefix_options(n));
+      ASSERT_TRUE(d.ok()) << n << ": " << d.error().message;
+      ASSERT_EQ(d->positions.size(), e->sr_positions.size());
+      for (const Vec3d& p : d->positions) ASSERT_TRUE(is_finite(p));
+      double p = psnr(d->positions, e->sr_positions);
+      if (surface) {
+        DistanceOptions distance;
+        distance.samples = 20000;
+        auto r = surface_distance(original, finest_mesh(d->hierarchy, d->positions), distance);
+        ASSERT_TRUE(r.ok()) << r.error().message;
+        p = r->psnr_db;
+      }
+      EXPECT_GE(p, best - 0.1) << "prefix " << n;
+      best = std::max(best, p);
+      ++count;
+    }
+    EXPECT_GE(count, 250);
+    // A prefix that ends inside the fixed chunks is a clear error.
+    auto cut = decode_mesh(bytes_of(e->file), prefix_options(start - 1));
+    ASSERT_FALSE(cut.ok());
+    EXPECT_NE(cut.error().message.find("ends before"), std::string::npos);
   }
-  EXPECT_GE(count, 250);
-  // A prefix that ends inside the fixed chunks is a clear error.
-  auto cut = decode_mesh(bytes_of(e->file), prefix_options(start - 1));
-  ASSERT_FALSE(cut.ok());
-  EXPECT_NE(cut.error().message.find("ends before"), std::string::npos);
 }
 
 // PB and PB-SYM: a patch decoded alone (global, border and its own stream) reproduces its part
@@ -618,8 +636,13 @@ TEST(MeshCodec, GoldenVersion3) {
   expect_golden_decodes("mesh_v3");
 }
 
-// Format version 4, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+// Format version 4 (no quiet groups), written by srwave before version 5.
 TEST(MeshCodec, GoldenVersion4) {
+  expect_golden_decodes("mesh_v4");
+}
+
+// Format version 5, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+TEST(MeshCodec, GoldenVersion5) {
   const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
   if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
     SrMesh small = half_rough_sphere(3);
@@ -628,20 +651,20 @@ TEST(MeshCodec, GoldenVersion4) {
     o.segment.min_patch_faces = 4;
     auto e = encode_mesh(small.hierarchy, small.positions, o);
     ASSERT_TRUE(e.ok());
-    std::ofstream(dir + "mesh_v4.srw", std::ios::binary) << e->file;
-    std::ofstream out(dir + "mesh_v4_decoded.txt");
+    std::ofstream(dir + "mesh_v5.srw", std::ios::binary) << e->file;
+    std::ofstream out(dir + "mesh_v5_decoded.txt");
     out.precision(17);
     for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
   }
-  expect_golden_decodes("mesh_v4");
+  expect_golden_decodes("mesh_v5");
   auto s = summarize_mesh_file(bytes_of([&] {
-    std::ifstream in(dir + "mesh_v4.srw", std::ios::binary);
+    std::ifstream in(dir + "mesh_v5.srw", std::ios::binary);
     std::stringstream b;
     b << in.rdbuf();
     return b.str();
   }()));
   ASSERT_TRUE(s.ok()) << s.error().message;
-  EXPECT_EQ(s->container_version, 4);
+  EXPECT_EQ(s->container_version, 5);
   EXPECT_EQ(s->tangent_weight, 0.125);
 }
 

@@ -31,7 +31,7 @@ inline constexpr char kContainerMagic[4] = {'S', 'R', 'W', 'V'};
 // codec header adds the tangent weight (f32 at offset 32), in [kMinTangentWeight, 1], and the
 // coefficient streams the tangential pair decision. Version 4 (current): the same layout; the
 // coefficient streams take contexts from same-level neighbours too (docs/codec.md).
-inline constexpr uint16_t kContainerVersion = 4;
+inline constexpr uint16_t kContainerVersion = 5;
 inline constexpr uint16_t kContainerOldestVersion = 1;
 // Version 2 header: magic, version, flags, chunk count, index bytes, CRC. Index entries: u8
 // type, varint part, varint stream + 2, varint length, u32 CRC (7 to 20 bytes).

@@ -117,6 +117,29 @@ struct EncoderIo {
     coder.encode(bit, m);
     return bit;
   }
+  // Whether an entry from `first` on (a quiet group) has something significant at `plane`.
+  uint32_t significant_at(uint32_t entry, int plane) const {
+    const uint32_t b = 3 * entry;
+    return ((value[b] | value[b + 1] | value[b + 2]) >> plane) & 1;
+  }
+  template <class Tag>
+  bool code_group(BitModel& m, uint32_t first, int plane, Tag) {
+    uint32_t any = 0;
+    for (uint32_t k = 0; k < kGroupSize; ++k) any |= significant_at(first + k, plane);
+    coder.encode(any, m);
+    return any;
+  }
+  // The position of the group's first significant entry, in two decisions (high bit first).
+  template <class Tag>
+  uint32_t code_group_position(BitModel* m, uint32_t first, int plane, Tag) {
+    static_assert(kGroupSize == 4);
+    uint32_t k = 0;
+    while (!significant_at(first + k, plane)) ++k;
+    const bool high = k >> 1, low = k & 1;
+    coder.encode(high, m[0]);
+    coder.encode(low, m[1 + high]);
+    return k;
+  }
   template <class Tag>
   bool code_sign(BitModel& m, uint32_t idx, Tag) {
     const bool negative = component(idx) < 0;
@@ -162,7 +185,7 @@ struct DecoderIo {
         stop(c.stopped()) {}
   void sync() const { coder->set_state(range, value, pos); }
 
-  bool bit(BitModel& m, Checked) {
+  [[gnu::always_inline]] bool bit(BitModel& m, Checked) {
     if (pos + 2 <= size) [[likely]]
       return ArithmeticDecoder::decode_fast(range, value, pos, data, m);
     const NearEnd r = near_end(*coder, range, value, pos, m);
@@ -172,30 +195,42 @@ struct DecoderIo {
     stop = r.stopped;
     return r.bit;
   }
-  bool bit(BitModel& m, Unchecked) {
+  [[gnu::always_inline]] bool bit(BitModel& m, Unchecked) {
     return ArithmeticDecoder::decode_fast(range, value, pos, data, m);
   }
   template <class Tag>
-  bool code(BitModel& m, uint32_t, int, Tag tag) {
+  [[gnu::always_inline]] bool code(BitModel& m, uint32_t, int, Tag tag) {
     return bit(m, tag);
   }
   template <class Tag>
-  bool code_any(BitModel& m, uint32_t, int, Tag tag) {
+  [[gnu::always_inline]] bool code_any(BitModel& m, uint32_t, int, Tag tag) {
     return bit(m, tag);
   }
   template <class Tag>
-  bool code_tangential(BitModel& m, uint32_t, int, Tag tag) {
+  [[gnu::always_inline]] bool code_tangential(BitModel& m, uint32_t, int, Tag tag) {
     return bit(m, tag);
   }
   template <class Tag>
-  bool code_sign(BitModel& m, uint32_t, Tag tag) {
+  [[gnu::always_inline]] bool code_group(BitModel& m, uint32_t, int, Tag tag) {
+    return bit(m, tag);
+  }
+  template <class Tag>
+  [[gnu::always_inline]] uint32_t code_group_position(BitModel* m, uint32_t, int, Tag tag) {
+    const bool high = bit(m[0], tag);
+    if constexpr (std::is_same_v<Tag, Checked>)
+      if (stop) return 0;
+    return 2 * high + bit(m[1 + high], tag);
+  }
+  template <class Tag>
+  [[gnu::always_inline]] bool code_sign(BitModel& m, uint32_t, Tag tag) {
     return bit(m, tag);
   }
   // An entry takes at most 8 decisions (the entry's, the tangential pair's, a significance and
-  // a sign decision per component) and a decision at most 2 bytes: entries whose bytes are all
-  // there, counted from here on, decode with decode_fast alone (pos + 2 <= size before each
-  // decision).
-  static constexpr uint64_t kEntryBytes = 8 * 2;
+  // a sign decision per component) and a decision at most 2 bytes. A quiet group of 4 entries
+  // takes at most 34 (its own 3, then at most 7 + 3 * 8 of its entries): 9 per entry covers
+  // both. Entries whose bytes are all there, counted from here on, decode with decode_fast
+  // alone (pos + 2 <= size before each decision).
+  static constexpr uint64_t kEntryBytes = 9 * 2;
   uint64_t unchecked_entries() const { return pos < size ? (size - pos) / kEntryBytes : 0; }
   bool stopped() const { return stop; }
   void significant(uint32_t, int) {}
@@ -273,8 +308,10 @@ Result<PassesDecoded> decode_passes(const CoefficientTree& tree, std::span<const
 
   state.reset(tree.size());
   auto contexts = std::make_unique<Contexts>();
-  const PassContext x{
-      tree, *layout, level_planes, state, *contexts, quantizer.version3_coding, *neighbours};
+  const PassContext x{tree,         *layout,
+                      level_planes, state,
+                      *contexts,    quantizer.version3_coding,
+                      *neighbours,  quantizer.quiet_groups};
   DecoderIo io(coder);
   for (int p = planes - 1; p >= 0; --p) {
     if (!significance_pass(io, x, p, out.stop)) {
@@ -363,6 +400,7 @@ struct StreamEncoder::State {
   double q2 = 0, left = 0;
   bool version3_coding = true;
   const uint32_t* neighbours = nullptr;  // pass_neighbours()
+  bool quiet_groups = true;
   int next = -1;
 
   void record(int plane, PassKind pass) {
@@ -434,6 +472,7 @@ Status StreamEncoder::start(const CoefficientTree& tree, std::span<const Vec3d> 
   st.q2 = quantizer.step * quantizer.step;
   st.version3_coding = quantizer.version3_coding;
   st.neighbours = *neighbours;
+  st.quiet_groups = quantizer.quiet_groups;
   out.initial_distortion = initial * st.q2;
   for (int j = 1; j <= st.layout.max_level; ++j) {
     if (!st.layout.present[j]) continue;
@@ -455,7 +494,7 @@ void StreamEncoder::code_plane() {
   const int p = st.next;
   if (p < 0) return;
   const PassContext x{*st.tree,    st.layout,          st.out.level_planes, st.plane_state,
-                      st.contexts, st.version3_coding, st.neighbours};
+                      st.contexts, st.version3_coding, st.neighbours,       st.quiet_groups};
   uint32_t stop = 0;
   significance_pass(st.io, x, p, stop);
   st.record(p, PassKind::kSignificance);

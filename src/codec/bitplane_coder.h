@@ -36,7 +36,15 @@ struct Contexts {
   BitModel significance[3 * kParentStates * kOtherStates * kLevelBuckets * kPlaneBuckets];
   BitModel sign[3 * 3 * kNeighbourSignStates];
   BitModel refinement[3 * 2];
+  // Version 5: "some entry of the quiet group becomes significant", per level x plane bucket,
+  // and the position of the first that does (two binary decisions: high bit, then low bit
+  // given the high one).
+  BitModel group[kLevelBuckets * kPlaneBuckets];
+  BitModel group_position[3];
 };
+
+// Entries per quiet group (version 5): groups start at every kGroupSize-th entry of a run.
+inline constexpr uint32_t kGroupSize = 4;
 
 // Entries of one level stored consecutively: a pass skips whole runs above their top plane.
 struct Run {
@@ -114,6 +122,7 @@ struct PassContext {
   bool tangential_pairs = true;  // QuantizerOptions::version3_coding
   // tree.neighbours with QuantizerOptions::neighbour_contexts, else null.
   const uint32_t* neighbours = nullptr;
+  bool quiet_groups = false;  // QuantizerOptions::quiet_groups
 };
 
 // Parent state from the parent's significance plane sp (of one component, or of the entry
@@ -154,6 +163,28 @@ inline uint32_t skip_insignificant(const uint8_t* entry_plane, uint32_t i, uint3
   }
   while (i < end && entry_plane[i] == kInsignificant) ++i;
   return i;
+}
+
+// Whether the kGroupSize entries from g form a quiet group: nothing significant in them, in
+// their parents (or no parent) and in their neighbours. Word reads for the first two (most
+// groups that are not quiet have a significant entry), the parents last.
+inline bool quiet_group(const uint8_t* entry_plane, const uint8_t* neighbourhood,
+                        const uint8_t* parent_entry_plane, const uint32_t* parents, uint32_t g) {
+  static_assert(kGroupSize == 4 && kInsignificant == 0xFF);
+  if constexpr (std::endian::native == std::endian::little) {
+    uint32_t planes;
+    std::memcpy(&planes, entry_plane + g, 4);
+    if (planes != ~uint32_t{0}) return false;
+    uint64_t counts;  // (count, vote) byte pairs: the counts are the low bytes
+    std::memcpy(&counts, neighbourhood + 2 * size_t{g}, 8);
+    if (counts & 0x00FF00FF00FF00FFull) return false;
+  } else {
+    for (uint32_t k = 0; k < kGroupSize; ++k)
+      if (entry_plane[g + k] != kInsignificant || neighbourhood[2 * (g + k)] != 0) return false;
+  }
+  for (uint32_t k = 0; k < kGroupSize; ++k)
+    if (parent_entry_plane[parents[g + k] + 1] < kNoParentPlane) return false;
+  return true;
 }
 
 // Entry i has become significant (first: its first component) or its normal has, with this
@@ -239,16 +270,21 @@ template <class Io>
     BitModel* const vertex_models = ctx.vertex + lb * kPlaneBuckets + pb;
     BitModel* const significance_models = ctx.significance + lb * kPlaneBuckets + pb;
     BitModel* const tangential_models = ctx.tangential + lb * kPlaneBuckets + pb;
-    // Entry i; false when the bit source stopped. Inlined by force: the compiler's own choice
-    // (a call per entry) cost 30 % more instructions.
-    auto entry = [&](auto checked, uint32_t i) __attribute__((always_inline))->bool {
+    BitModel& group_model = ctx.group[lb * kPlaneBuckets + pb];
+    // Entry i; false when the bit source stopped. `known_any`: a quiet group's decisions said
+    // that i has something significant at this plane (no entry decision). Inlined by force: the
+    // compiler's own choice (a call per entry) cost 30 % more instructions.
+    auto entry = [&](auto checked, uint32_t i, bool known_any) __attribute__((always_inline))
+                     ->bool {
       constexpr bool kChecked = decltype(checked)::value;
       const uint32_t base = 3 * i;
       const uint32_t p = parents[i] + 1;
       uint8_t* sp = sig + base;
       int count = 0;
       bool implied = false;
-      if (entry_plane[i] == kInsignificant) {
+      if (known_any) {
+        implied = true;
+      } else if (entry_plane[i] == kInsignificant) {
         // One decision for the usual case: the whole entry stays insignificant. Context: the
         // parent's state, the maximum over its components, and (version 4) the neighbours'.
         BitModel& m = vertex_models[entry_offset_of[neighbourhood[2 * i]][parent_entry_plane[p]]];
@@ -308,15 +344,46 @@ template <class Io>
       }
       return true;
     };
-    // Blocks of entries the bit source allows unchecked, one checked entry between them (only
-    // near the end of a decoder's data).
+    // The kGroupSize entries from g (a group start, all in the run): one decision when the
+    // group is quiet (nothing significant in it, at its parents or its neighbours), else entry
+    // by entry. False when the bit source stopped.
+    auto group = [&](auto checked, uint32_t g) __attribute__((always_inline))->bool {
+      constexpr bool kChecked = decltype(checked)::value;
+      if (quiet_group(entry_plane, neighbourhood, parent_entry_plane, parents, g)) {
+        const bool any = io.code_group(group_model, g, plane, checked);
+        if (kChecked && io.stopped()) return stop = 3 * g, false;
+        if (!any) return true;
+        const uint32_t first = io.code_group_position(ctx.group_position, g, plane, checked);
+        if (kChecked && io.stopped()) return stop = 3 * g, false;
+        if (!entry(checked, g + first, true)) return false;
+        for (uint32_t k = first + 1; k < kGroupSize; ++k)
+          if (!entry(checked, g + k, false)) return false;
+        return true;
+      }
+      // A fixed count (no loop exit to predict): the usual path of a group that is not quiet.
+      for (uint32_t k = 0; k < kGroupSize; ++k)
+        if (!entry(checked, g + k, false)) return false;
+      return true;
+    };
+    // Blocks of entries the bit source allows unchecked, one checked entry (or group) between
+    // them (only near the end of a decoder's data). With quiet groups the run goes group by
+    // group, its last run.size() % kGroupSize entries alone.
+    const uint32_t grouped_end =
+        x.quiet_groups ? run.end - (run.end - run.begin) % kGroupSize : run.begin;
     for (uint32_t i = run.begin; i < run.end;) {
       const uint32_t unchecked_end =
           i + static_cast<uint32_t>(std::min<uint64_t>(io.unchecked_entries(), run.end - i));
-      for (; i < unchecked_end; ++i) entry(Unchecked{}, i);
+      for (; i + kGroupSize <= unchecked_end && i < grouped_end; i += kGroupSize)
+        group(Unchecked{}, i);
+      for (; i < unchecked_end && i >= grouped_end; ++i) entry(Unchecked{}, i, false);
       if (i == run.end) break;
-      if (!entry(Checked{}, i)) return false;
-      ++i;
+      if (i < grouped_end) {
+        if (!group(Checked{}, i)) return false;
+        i += kGroupSize;
+      } else {
+        if (!entry(Checked{}, i, false)) return false;
+        ++i;
+      }
     }
   }
   return true;

@@ -166,7 +166,8 @@ Result<DecodedPositions> decode_parts(const Parsed& p, const FileLayout& layout,
                                 {.step = p.model.header.step,
                                  .rounding = p.model.header.rounding,
                                  .version3_coding = p.version >= 3,
-                                 .neighbour_contexts = p.version >= 4},
+                                 .neighbour_contexts = p.version >= 4,
+                                 .quiet_groups = p.version >= 5},
                                 local.span());
   if (!decoded) return make_error(ErrorCode::kCorrupt, name + ": " + decoded.error().message);
   out.seconds.entropy = seconds_since(t);
