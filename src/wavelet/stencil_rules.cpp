@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <numbers>
 
 namespace srwave::detail {
@@ -218,10 +219,19 @@ uint16_t StencilWriter::shape_of(StencilKind kind, double wa, double wb,
   // The key in a reused buffer: most rows find an existing shape, without allocating.
   key_.assign({static_cast<double>(kind), wa, wb});
   for (const Term& e : extras) key_.push_back(e.weight);
-  auto it = index_.find(key_);
-  if (it != index_.end()) return it->second;
+  uint64_t hash = 0x9E3779B97F4A7C15ull;
+  for (double w : key_) {
+    uint64_t bits;
+    std::memcpy(&bits, &w, sizeof bits);
+    hash = (hash ^ bits) * 0xBF58476D1CE4E5B9ull;
+    hash ^= hash >> 31;
+  }
+  std::vector<uint32_t>& bucket = index_[hash];
+  for (uint32_t k : bucket)
+    if (made_[k].first == key_) return made_[k].second;
   const auto id = static_cast<uint16_t>(s_.shapes.size());
-  index_.emplace(key_, id);
+  bucket.push_back(static_cast<uint32_t>(made_.size()));
+  made_.emplace_back(key_, id);
   if (s_.shapes.size() >= UINT16_MAX) std::abort();  // far beyond any mesh's case count
   StencilShape shape{wa, wb, static_cast<uint32_t>(s_.weights.size()),
                      static_cast<uint32_t>(extras.size()), kind};

@@ -3,7 +3,8 @@
 // library: the wavelet stage uses the whole mesh, the patch stage its regions.
 #pragma once
 
-#include <map>
+#include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 #include "hierarchy/fresh_array.h"
@@ -132,7 +133,11 @@ class StencilWriter {
  private:
   uint16_t shape_of(StencilKind kind, double wa, double wb, const std::vector<Term>& extras);
   Stencils& s_;
-  std::map<std::vector<double>, uint16_t> index_;
+  // Shapes by a hash of their key (kind, w_a, w_b, extra weights); a bucket holds the ids of
+  // the shapes this writer made whose keys share the hash (indices into made_). A lookup per
+  // row that is not the regular one: a search tree of weight vectors cost more than the row.
+  std::unordered_map<uint64_t, std::vector<uint32_t>> index_;
+  std::vector<std::pair<std::vector<double>, uint16_t>> made_;  // key, shape id
   std::vector<double> key_;
   std::vector<Term> extras_;
 };
