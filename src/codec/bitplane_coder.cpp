@@ -364,7 +364,9 @@ void reconstruct_significant(const PassesDecoded& d, const PlaneState& state,
       const bool reached = sp == stop_plane || (in_refinement && idx < stop);
       // reconstruct(magnitude, known, rounding): a significant magnitude is at least 1.
       const double r = (magnitude[idx] + (reached ? half_reached : half_above) - rounding) * step;
-      store(i, c, negative[idx] ? -r : r);
+      // The sign by its bit, not a branch: signs are what no predictor guesses.
+      const uint64_t sign = uint64_t{negative[idx]} << 63;
+      store(i, c, std::bit_cast<double>(std::bit_cast<uint64_t>(r) ^ sign));
     }
   }
 }

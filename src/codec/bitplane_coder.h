@@ -167,7 +167,8 @@ inline uint32_t skip_insignificant(const uint8_t* entry_plane, uint32_t i, uint3
 
 // Whether the kGroupSize entries from g form a quiet group: nothing significant in them, in
 // their parents (or no parent) and in their neighbours. Word reads for the first two (most
-// groups that are not quiet have a significant entry), the parents last.
+// groups that are not quiet have a significant entry), the parents last. (Evaluating all of it
+// before one branch trades as many cycles in instructions as it saves in mispredictions.)
 inline bool quiet_group(const uint8_t* entry_plane, const uint8_t* neighbourhood,
                         const uint8_t* parent_entry_plane, const uint32_t* parents, uint32_t g) {
   static_assert(kGroupSize == 4 && kInsignificant == 0xFF);
