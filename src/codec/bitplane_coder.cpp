@@ -129,15 +129,18 @@ struct EncoderIo {
     coder.encode(any, m);
     return any;
   }
-  // The position of the group's first significant entry, in two decisions (high bit first).
+  // The position of the group's first significant entry, its bits from the highest (the models'
+  // binary tree: node 1, then 2 node + bit).
   template <class Tag>
   uint32_t code_group_position(BitModel* m, uint32_t first, int plane, Tag) {
-    static_assert(kGroupSize == 4);
     uint32_t k = 0;
     while (!significant_at(first + k, plane)) ++k;
-    const bool high = k >> 1, low = k & 1;
-    coder.encode(high, m[0]);
-    coder.encode(low, m[1 + high]);
+    uint32_t node = 1;
+    for (int b = kGroupPositionBits - 1; b >= 0; --b) {
+      const bool bit = (k >> b) & 1;
+      coder.encode(bit, m[node - 1]);
+      node = 2 * node + bit;
+    }
     return k;
   }
   template <class Tag>
@@ -216,18 +219,21 @@ struct DecoderIo {
   }
   template <class Tag>
   [[gnu::always_inline]] uint32_t code_group_position(BitModel* m, uint32_t, int, Tag tag) {
-    const bool high = bit(m[0], tag);
-    if constexpr (std::is_same_v<Tag, Checked>)
-      if (stop) return 0;
-    return 2 * high + bit(m[1 + high], tag);
+    uint32_t node = 1;
+    for (int b = 0; b < kGroupPositionBits; ++b) {
+      node = 2 * node + bit(m[node - 1], tag);
+      if constexpr (std::is_same_v<Tag, Checked>)
+        if (stop) return 0;
+    }
+    return node - kGroupSize;
   }
   template <class Tag>
   [[gnu::always_inline]] bool code_sign(BitModel& m, uint32_t, Tag tag) {
     return bit(m, tag);
   }
   // An entry takes at most 8 decisions (the entry's, the tangential pair's, a significance and
-  // a sign decision per component) and a decision at most 2 bytes. A quiet group of 4 entries
-  // takes at most 34 (its own 3, then at most 7 + 3 * 8 of its entries): 9 per entry covers
+  // a sign decision per component) and a decision at most 2 bytes. A quiet group of 8 entries
+  // takes at most 67 (its own 4, then at most 7 + 7 * 8 of its entries): 9 per entry covers
   // both. Entries whose bytes are all there, counted from here on, decode with decode_fast
   // alone (pos + 2 <= size before each decision).
   static constexpr uint64_t kEntryBytes = 9 * 2;

@@ -27,6 +27,13 @@ inline constexpr int kOtherStates = 3;   // 0, 1, 2 other components of the entr
 // neighbours' normal signs (none or tied, positive, negative) for the sign of the normal.
 inline constexpr int kNeighbourStates = 3;
 inline constexpr int kNeighbourSignStates = 3;
+// Entries per quiet group (version 5): groups start at every kGroupSize-th entry of a run. 8
+// against 4: fewer instructions and mispredicted branches in the decoder (bench file 1.745 G ->
+// 1.704 G and 19.5 M -> 17.4 M), the same bytes within 0.01 dB; 16 gained nothing more.
+inline constexpr uint32_t kGroupSize = 8;
+inline constexpr int kGroupPositionBits = 3;
+inline constexpr int kGroupSizeModels = kGroupSize - 1;
+static_assert(kGroupSize == 1u << kGroupPositionBits && kGroupSize % 8 == 0);
 
 struct Contexts {
   BitModel vertex[kNeighbourStates * kParentStates * kLevelBuckets * kPlaneBuckets];
@@ -37,14 +44,12 @@ struct Contexts {
   BitModel sign[3 * 3 * kNeighbourSignStates];
   BitModel refinement[3 * 2];
   // Version 5: "some entry of the quiet group becomes significant", per level x plane bucket,
-  // and the position of the first that does (two binary decisions: high bit, then low bit
-  // given the high one).
+  // and the position of the first that does (its bits from the highest, each with the model
+  // of the bits above it: a binary tree of kGroupSize - 1 models).
   BitModel group[kLevelBuckets * kPlaneBuckets];
-  BitModel group_position[3];
+  BitModel group_position[kGroupSizeModels];
 };
 
-// Entries per quiet group (version 5): groups start at every kGroupSize-th entry of a run.
-inline constexpr uint32_t kGroupSize = 4;
 
 // Entries of one level stored consecutively: a pass skips whole runs above their top plane.
 struct Run {
@@ -171,14 +176,18 @@ inline uint32_t skip_insignificant(const uint8_t* entry_plane, uint32_t i, uint3
 // before one branch trades as many cycles in instructions as it saves in mispredictions.)
 inline bool quiet_group(const uint8_t* entry_plane, const uint8_t* neighbourhood,
                         const uint8_t* parent_entry_plane, const uint32_t* parents, uint32_t g) {
-  static_assert(kGroupSize == 4 && kInsignificant == 0xFF);
+  static_assert(kInsignificant == 0xFF);
   if constexpr (std::endian::native == std::endian::little) {
-    uint32_t planes;
-    std::memcpy(&planes, entry_plane + g, 4);
-    if (planes != ~uint32_t{0}) return false;
-    uint64_t counts;  // (count, vote) byte pairs: the counts are the low bytes
-    std::memcpy(&counts, neighbourhood + 2 * size_t{g}, 8);
-    if (counts & 0x00FF00FF00FF00FFull) return false;
+    for (uint32_t w = 0; w < kGroupSize; w += 8) {
+      uint64_t planes;
+      std::memcpy(&planes, entry_plane + g + w, 8);
+      if (planes != ~uint64_t{0}) return false;
+    }
+    for (uint32_t w = 0; w < 2 * kGroupSize; w += 8) {
+      uint64_t counts;  // (count, vote) byte pairs: the counts are the low bytes
+      std::memcpy(&counts, neighbourhood + 2 * size_t{g} + w, 8);
+      if (counts & 0x00FF00FF00FF00FFull) return false;
+    }
   } else {
     for (uint32_t k = 0; k < kGroupSize; ++k)
       if (entry_plane[g + k] != kInsignificant || neighbourhood[2 * (g + k)] != 0) return false;
