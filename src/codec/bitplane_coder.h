@@ -50,7 +50,6 @@ struct Contexts {
   BitModel group_position[kGroupSizeModels];
 };
 
-
 // Entries of one level stored consecutively: a pass skips whole runs above their top plane.
 struct Run {
   uint32_t begin, end;
