@@ -276,21 +276,26 @@ TEST(BitplaneCoder, VersionsCodeTheSameBitsDifferently) {
   EXPECT_EQ(v3->truncation_points.back().distortion, v2->truncation_points.back().distortion);
 }
 
+// A sphere (one subdivision of the base, four levels) rough above height z only: its vertices
+// there moved radially by up to 1 %.
+Sample rough_above(double z, unsigned seed) {
+  Sample s = make_sample(1, 4, 0);
+  testing::SrMesh& sr = s.sr;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (Vec3d& p : sr.positions)
+    if (p.z > z) p = p * (1 + 0.01 * u(rng));
+  std::vector<Vec3d> data = sr.positions;
+  analyze(sr.hierarchy, build_stencils(sr.hierarchy, Predictor::kButterfly), data);
+  s.coefficients = local_coefficients(sr.hierarchy, sr.positions, data);
+  return s;
+}
+
 // Version 4's neighbour contexts on detail that clusters in space (the sphere is rough on one
 // side only): the same bits, at least 2 % fewer bytes than version 3 at every truncation point
 // past the first 500 bytes (3.4 % over the whole stream; 5-9 % in the middle planes).
 TEST(BitplaneCoder, NeighbourContextsShortenClusteredDetail) {
-  Sample s = make_sample(1, 4, 0);
-  {
-    testing::SrMesh& sr = s.sr;
-    std::mt19937 rng(3);
-    std::uniform_real_distribution<double> u(-1, 1);
-    for (Vec3d& p : sr.positions)
-      if (p.z > 0.2) p = p * (1 + 0.01 * u(rng));
-    std::vector<Vec3d> data = sr.positions;
-    analyze(sr.hierarchy, build_stencils(sr.hierarchy, Predictor::kButterfly), data);
-    s.coefficients = local_coefficients(sr.hierarchy, sr.positions, data);
-  }
+  const Sample s = rough_above(0.2, 3);
   auto v4 = encode_coefficients(s.tree, s.coefficients, coding(4, 1e-4));
   auto v3 = encode_coefficients(s.tree, s.coefficients, coding(3, 1e-4));
   ASSERT_TRUE(v4.ok() && v3.ok());
@@ -310,28 +315,18 @@ TEST(BitplaneCoder, NeighbourContextsShortenClusteredDetail) {
               v4->truncation_points.back().distortion, 1e-9 * v4->initial_distortion);
 }
 
-// Detail on a small part of the surface (a bump), nothing elsewhere: most groups of four
+// Detail on a small part of the surface (a cap), nothing elsewhere: most groups of eight
 // entries stay quiet for many planes, and one decision codes each of them (version 5).
 TEST(BitplaneCoder, QuietGroupsShortenSparseDetail) {
-  Sample s = make_sample(1, 4, 0);
-  {
-    testing::SrMesh& sr = s.sr;
-    std::mt19937 rng(5);
-    std::uniform_real_distribution<double> u(-1, 1);
-    for (Vec3d& p : sr.positions)
-      if (p.z > 0.8) p = p * (1 + 0.01 * u(rng));
-    std::vector<Vec3d> data = sr.positions;
-    analyze(sr.hierarchy, build_stencils(sr.hierarchy, Predictor::kButterfly), data);
-    s.coefficients = local_coefficients(sr.hierarchy, sr.positions, data);
-  }
+  const Sample s = rough_above(0.8, 5);
   auto v5 = encode_coefficients(s.tree, s.coefficients, coding(5, 1e-5));
   auto v4 = encode_coefficients(s.tree, s.coefficients, coding(4, 1e-5));
   ASSERT_TRUE(v5.ok() && v4.ok());
   ASSERT_EQ(v5->truncation_points.size(), v4->truncation_points.size());
   RecordProperty("v4_bytes", static_cast<int>(v4->bytes.size()));
   RecordProperty("v5_bytes", static_cast<int>(v5->bytes.size()));
-  // The same passes (same distortion at each point) in fewer bytes: 2-4 % in the first
-  // kilobyte, where most of the surface is still quiet.
+  // The same passes (same distortion at each point) in fewer bytes: 3-5.5 % in the first
+  // kilobyte, where most of the surface is still quiet, 1 % over the whole stream.
   for (size_t k = 0; k < v5->truncation_points.size(); ++k) {
     const TruncationPoint &a = v5->truncation_points[k], &b = v4->truncation_points[k];
     EXPECT_EQ(a.distortion, b.distortion) << k;
@@ -339,7 +334,7 @@ TEST(BitplaneCoder, QuietGroupsShortenSparseDetail) {
       EXPECT_LT(a.bytes, b.bytes) << k;
     }
     if (b.bytes > 300 && b.bytes < 1000) {
-      EXPECT_LT(a.bytes, b.bytes * 985 / 1000) << k;
+      EXPECT_LT(a.bytes, b.bytes * 97 / 100) << k;
     }
   }
   auto dec = decode_coefficients(s.tree, v5->bytes, coding(5, 1e-5));
