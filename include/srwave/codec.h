@@ -63,8 +63,8 @@ struct QuantizerOptions {
   // Since version 4: the entry and sign decisions also take their context from the tree's
   // neighbours (docs/codec.md), which the tree must then have. False for older files.
   bool neighbour_contexts = true;
-  // Since version 5: four consecutive entries of a level with nothing significant, no parent
-  // and no neighbour significant share one decision (docs/codec.md, "Quiet groups").
+  // Since version 5: eight consecutive entries of a level with nothing significant, in them,
+  // their parents or their neighbours, share one decision (docs/codec.md, "Quiet groups").
   bool quiet_groups = true;
 };
 

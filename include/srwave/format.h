@@ -29,8 +29,9 @@ inline constexpr char kContainerMagic[4] = {'S', 'R', 'W', 'V'};
 // Version 1: chunk types 1 to 4 (no codec payloads defined yet). Version 2: the codec payloads
 // of docs/format.md and chunk type 5 (distortion table). Version 3: the same container; the
 // codec header adds the tangent weight (f32 at offset 32), in [kMinTangentWeight, 1], and the
-// coefficient streams the tangential pair decision. Version 4 (current): the same layout; the
-// coefficient streams take contexts from same-level neighbours too (docs/codec.md).
+// coefficient streams the tangential pair decision. Version 4: the same layout; the
+// coefficient streams take contexts from same-level neighbours too (docs/codec.md). Version 5
+// (current): the same layout; the streams code quiet groups of entries (docs/codec.md).
 inline constexpr uint16_t kContainerVersion = 5;
 inline constexpr uint16_t kContainerOldestVersion = 1;
 // Version 2 header: magic, version, flags, chunk count, index bytes, CRC. Index entries: u8

@@ -369,7 +369,7 @@ template <class Io>
           if (!entry(checked, g + k, false)) return false;
         return true;
       }
-      // A fixed count (no loop exit to predict): the usual path of a group that is not quiet.
+      // The usual path: a group that is not quiet, entry by entry.
       for (uint32_t k = 0; k < kGroupSize; ++k)
         if (!entry(checked, g + k, false)) return false;
       return true;
