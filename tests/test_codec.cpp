@@ -291,56 +291,59 @@ Sample rough_above(double z, unsigned seed) {
   return s;
 }
 
+// Codes `s` with the stream coding of two format versions into `newer` and `older`: they must
+// code the same passes (the same distortion at every truncation point), and the newer stream
+// must decode to its final distortion. The caller compares their bytes.
+void code_both_versions(const Sample& s, int newer_version, int older_version, double step,
+                        EncodedCoefficients& newer, EncodedCoefficients& older) {
+  auto n = encode_coefficients(s.tree, s.coefficients, coding(newer_version, step));
+  auto o = encode_coefficients(s.tree, s.coefficients, coding(older_version, step));
+  ASSERT_TRUE(n.ok() && o.ok());
+  newer = std::move(n.value());
+  older = std::move(o.value());
+  ASSERT_EQ(newer.truncation_points.size(), older.truncation_points.size());
+  for (size_t k = 0; k < newer.truncation_points.size(); ++k)
+    EXPECT_EQ(newer.truncation_points[k].distortion, older.truncation_points[k].distortion) << k;
+  auto dec = decode_coefficients(s.tree, newer.bytes, coding(newer_version, step));
+  ASSERT_TRUE(dec.ok() && dec->complete);
+  EXPECT_NEAR(squared_error(dec->coefficients, s.coefficients),
+              newer.truncation_points.back().distortion, 1e-9 * newer.initial_distortion);
+  ::testing::Test::RecordProperty("older_bytes", static_cast<int>(older.bytes.size()));
+  ::testing::Test::RecordProperty("newer_bytes", static_cast<int>(newer.bytes.size()));
+}
+
 // Version 4's neighbour contexts on detail that clusters in space (the sphere is rough on one
 // side only): the same bits, at least 2 % fewer bytes than version 3 at every truncation point
 // past the first 500 bytes (3.4 % over the whole stream; 5-9 % in the middle planes).
 TEST(BitplaneCoder, NeighbourContextsShortenClusteredDetail) {
-  const Sample s = rough_above(0.2, 3);
-  auto v4 = encode_coefficients(s.tree, s.coefficients, coding(4, 1e-4));
-  auto v3 = encode_coefficients(s.tree, s.coefficients, coding(3, 1e-4));
-  ASSERT_TRUE(v4.ok() && v3.ok());
-  ASSERT_EQ(v4->truncation_points.size(), v3->truncation_points.size());
-  RecordProperty("v3_bytes", static_cast<int>(v3->bytes.size()));
-  RecordProperty("v4_bytes", static_cast<int>(v4->bytes.size()));
-  for (size_t k = 0; k < v4->truncation_points.size(); ++k) {
-    const TruncationPoint &a = v4->truncation_points[k], &b = v3->truncation_points[k];
-    EXPECT_EQ(a.distortion, b.distortion) << k;
-    if (b.bytes > 500) {
-      EXPECT_LT(a.bytes, b.bytes * 98 / 100) << k;
+  EncodedCoefficients v4, v3;
+  code_both_versions(rough_above(0.2, 3), 4, 3, 1e-4, v4, v3);
+  if (HasFatalFailure()) return;
+  for (size_t k = 0; k < v4.truncation_points.size(); ++k) {
+    const uint64_t a = v4.truncation_points[k].bytes, b = v3.truncation_points[k].bytes;
+    if (b > 500) {
+      EXPECT_LT(a, b * 98 / 100) << k;
     }
   }
-  auto dec = decode_coefficients(s.tree, v4->bytes, coding(4, 1e-4));
-  ASSERT_TRUE(dec.ok() && dec->complete);
-  EXPECT_NEAR(squared_error(dec->coefficients, s.coefficients),
-              v4->truncation_points.back().distortion, 1e-9 * v4->initial_distortion);
 }
 
 // Detail on a small part of the surface (a cap), nothing elsewhere: most groups of eight
-// entries stay quiet for many planes, and one decision codes each of them (version 5).
+// entries stay quiet for many planes, and one decision codes each of them (version 5). The same
+// passes in fewer bytes: 2.7-5.5 % in the first kilobyte, where most of the surface is still
+// quiet, 1 % over the whole stream.
 TEST(BitplaneCoder, QuietGroupsShortenSparseDetail) {
-  const Sample s = rough_above(0.8, 5);
-  auto v5 = encode_coefficients(s.tree, s.coefficients, coding(5, 1e-5));
-  auto v4 = encode_coefficients(s.tree, s.coefficients, coding(4, 1e-5));
-  ASSERT_TRUE(v5.ok() && v4.ok());
-  ASSERT_EQ(v5->truncation_points.size(), v4->truncation_points.size());
-  RecordProperty("v4_bytes", static_cast<int>(v4->bytes.size()));
-  RecordProperty("v5_bytes", static_cast<int>(v5->bytes.size()));
-  // The same passes (same distortion at each point) in fewer bytes: 2.7-5.5 % in the first
-  // kilobyte, where most of the surface is still quiet, 1 % over the whole stream.
-  for (size_t k = 0; k < v5->truncation_points.size(); ++k) {
-    const TruncationPoint &a = v5->truncation_points[k], &b = v4->truncation_points[k];
-    EXPECT_EQ(a.distortion, b.distortion) << k;
-    if (b.bytes > 300) {
-      EXPECT_LT(a.bytes, b.bytes) << k;
+  EncodedCoefficients v5, v4;
+  code_both_versions(rough_above(0.8, 5), 5, 4, 1e-5, v5, v4);
+  if (HasFatalFailure()) return;
+  for (size_t k = 0; k < v5.truncation_points.size(); ++k) {
+    const uint64_t a = v5.truncation_points[k].bytes, b = v4.truncation_points[k].bytes;
+    if (b > 300) {
+      EXPECT_LT(a, b) << k;
     }
-    if (b.bytes > 300 && b.bytes < 1000) {
-      EXPECT_LT(a.bytes, b.bytes * 98 / 100) << k;
+    if (b > 300 && b < 1000) {
+      EXPECT_LT(a, b * 98 / 100) << k;
     }
   }
-  auto dec = decode_coefficients(s.tree, v5->bytes, coding(5, 1e-5));
-  ASSERT_TRUE(dec.ok() && dec->complete);
-  EXPECT_NEAR(squared_error(dec->coefficients, s.coefficients),
-              v5->truncation_points.back().distortion, 1e-9 * v5->initial_distortion);
 }
 
 TEST(BitplaneCoder, EveryPrefixIsACoarserQuantisation) {

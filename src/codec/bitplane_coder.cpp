@@ -103,10 +103,15 @@ struct EncoderIo {
     coder.encode(bit, m);
     return bit;
   }
+  // Whether some component of `entry` has bit `plane` set: the entry decision's bit, and a
+  // quiet group's entries'.
+  bool significant_at(uint32_t entry, int plane) const {
+    const uint32_t b = 3 * entry;
+    return ((value[b] | value[b + 1] | value[b + 2]) >> plane) & 1;
+  }
   template <class Tag>
   bool code_any(BitModel& m, uint32_t entry, int plane, Tag) {
-    const uint32_t b = 3 * entry;
-    const bool bit = ((value[b] | value[b + 1] | value[b + 2]) >> plane) & 1;
+    const bool bit = significant_at(entry, plane);
     coder.encode(bit, m);
     return bit;
   }
@@ -117,14 +122,9 @@ struct EncoderIo {
     coder.encode(bit, m);
     return bit;
   }
-  // Whether an entry from `first` on (a quiet group) has something significant at `plane`.
-  uint32_t significant_at(uint32_t entry, int plane) const {
-    const uint32_t b = 3 * entry;
-    return ((value[b] | value[b + 1] | value[b + 2]) >> plane) & 1;
-  }
   template <class Tag>
   bool code_group(BitModel& m, uint32_t first, int plane, Tag) {
-    uint32_t any = 0;
+    bool any = false;
     for (uint32_t k = 0; k < kGroupSize; ++k) any |= significant_at(first + k, plane);
     coder.encode(any, m);
     return any;
