@@ -641,31 +641,38 @@ TEST(MeshCodec, GoldenVersion4) {
   expect_golden_decodes("mesh_v4");
 }
 
-// Format version 5, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+// Format version 5 (no base normal refinement), written by srwave before version 6.
 TEST(MeshCodec, GoldenVersion5) {
+  expect_golden_decodes("mesh_v5");
+}
+
+// Format version 6, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+TEST(MeshCodec, GoldenVersion6) {
   const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
   if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
     SrMesh small = half_rough_sphere(3);
     EncodeOptions o;
     o.max_bytes = 3000;
     o.segment.min_patch_faces = 4;
+    o.base_normal_bits = 3;  // the file holds a refinement whatever the choice would be
     auto e = encode_mesh(small.hierarchy, small.positions, o);
     ASSERT_TRUE(e.ok());
-    std::ofstream(dir + "mesh_v5.srw", std::ios::binary) << e->file;
-    std::ofstream out(dir + "mesh_v5_decoded.txt");
+    std::ofstream(dir + "mesh_v6.srw", std::ios::binary) << e->file;
+    std::ofstream out(dir + "mesh_v6_decoded.txt");
     out.precision(17);
     for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
   }
-  expect_golden_decodes("mesh_v5");
+  expect_golden_decodes("mesh_v6");
   auto s = summarize_mesh_file(bytes_of([&] {
-    std::ifstream in(dir + "mesh_v5.srw", std::ios::binary);
+    std::ifstream in(dir + "mesh_v6.srw", std::ios::binary);
     std::stringstream b;
     b << in.rdbuf();
     return b.str();
   }()));
   ASSERT_TRUE(s.ok()) << s.error().message;
-  EXPECT_EQ(s->container_version, 5);
+  EXPECT_EQ(s->container_version, 6);
   EXPECT_EQ(s->tangent_weight, 0.125);
+  EXPECT_EQ(s->base_normal_bits, 3);
 }
 
 }  // namespace

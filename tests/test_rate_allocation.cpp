@@ -2,6 +2,7 @@
 // distortion table).
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "codec/codec_payloads.h"
@@ -152,8 +153,8 @@ TEST(CodecPayloads, HeaderRoundTripAndValidation) {
   }
 }
 
-// Version 2 headers (no tangent weight) still read, with tau = 1.
-TEST(CodecPayloads, Version2HeaderHasUnitTangentWeight) {
+// A two-level header with a tangent weight and a base refinement.
+CodecHeader refined_header() {
   CodecHeader h;
   h.levels = 2;
   h.step = 1e-4;
@@ -161,12 +162,42 @@ TEST(CodecPayloads, Version2HeaderHasUnitTangentWeight) {
   h.base_faces = 20;
   h.level_weights = {1.6f, 1.0f};
   h.tangent_weight = 0.5f;
+  h.base_normal_bits = 3;
+  h.base_normal_step = 0.25f;
+  return h;
+}
+
+// Version 2 headers (no tangent weight) still read, with tau = 1.
+TEST(CodecPayloads, Version2HeaderHasUnitTangentWeight) {
+  const CodecHeader h = refined_header();
   std::vector<uint8_t> bytes = write_codec_header(h);
-  bytes.erase(bytes.begin() + 32, bytes.begin() + 36);  // the version-2 layout
+  bytes.erase(bytes.begin() + 32, bytes.begin() + 41);  // the version-2 layout
   auto back = read_codec_header(bytes, 2);
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->tangent_weight, 1.0f);
+  EXPECT_EQ(back->base_normal_bits, 0);
   EXPECT_EQ(back->level_weights, h.level_weights);
+}
+
+// Version 6 adds the base mesh's normal refinement; values no encoder writes are errors.
+TEST(CodecPayloads, Version6HeaderHasTheBaseRefinement) {
+  CodecHeader h = refined_header();
+  const std::vector<uint8_t> bytes = write_codec_header(h);
+  auto back = read_codec_header(bytes, 6);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->base_normal_bits, 3);
+  EXPECT_EQ(back->base_normal_step, 0.25f);
+  EXPECT_EQ(back->level_weights, h.level_weights);
+  // Version 5 reads the same bytes as 5 bytes too many.
+  EXPECT_FALSE(read_codec_header(bytes, 5).ok());
+  for (auto [bits, step] : {std::pair{9, 0.25f}, std::pair{3, 0.0f}, std::pair{3, -1.0f},
+                            std::pair{3, std::numeric_limits<float>::quiet_NaN()}}) {
+    h.base_normal_bits = bits;
+    h.base_normal_step = step;
+    auto bad = read_codec_header(write_codec_header(h), 6);
+    ASSERT_FALSE(bad.ok()) << bits << " " << step;
+    EXPECT_EQ(bad.error().code, ErrorCode::kCorrupt);
+  }
 }
 
 TEST(CodecPayloads, SegmentationRoundTripAndEveryPrefix) {

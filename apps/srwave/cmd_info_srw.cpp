@@ -49,6 +49,8 @@ int run_srw_info(const std::string& path, bool json) {
         {"step", s.step},
         {"level_weights", s.level_weights},
         {"tangent_weight", s.tangent_weight},
+        {"base_position_bits", s.base_position_bits},
+        {"base_normal_bits", s.base_normal_bits},
         {"chunks",
          {{"header", s.header_bytes},
           {"base_mesh", s.base_bytes},
@@ -68,8 +70,11 @@ int run_srw_info(const std::string& path, bool json) {
       "mesh:         {} levels over a base of {} vertices and {} faces: {} vertices, {} "
       "faces\n",
       s.levels, s.base_vertices, s.base_faces, s.vertices, s.faces);
-  fmt::print("chunks:       header {} B, base mesh {} B (Draco), segmentation {} B\n",
-             s.header_bytes, s.base_bytes, s.segmentation_bytes);
+  fmt::print(
+      "chunks:       header {} B, base mesh {} B (Draco at {} bits{}), segmentation {} B\n",
+      s.header_bytes, s.base_bytes, s.base_position_bits,
+      s.base_normal_bits ? fmt::format(", normals refined by {} bits", s.base_normal_bits) : "",
+      s.segmentation_bytes);
   fmt::print(
       "patches:      {} on level {} ({} clusters), border rule {}, step {:.4g}, tangent weight "
       "{:.4g}\n",

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "srwave/format.h"
 #include "srwave/hierarchy.h"
 #include "srwave/patch.h"
 #include "srwave/segment.h"
@@ -28,9 +29,13 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
       ->capture_default_str()
       ->check(CLI::Range(4, 24));
   sub->add_option("--base-bits", a->base_bits,
-                  "Draco quantisation bits of the base mesh [default: automatic, 8 to 16 by the "
+                  "Draco quantisation bits of the base mesh [default: automatic, 6 to 16 by the "
                   "rate allocation]")
       ->check(CLI::Range(4, 24));
+  sub->add_option("--base-normal-bits", a->base_normal_bits,
+                  "bits of the base vertices' normal refinement above Draco's grid [default: "
+                  "automatic, 0 or round(log2(1 / tangent weight)) by the rate allocation]")
+      ->check(CLI::Range(0, format::kMaxBaseNormalBits));
   sub->add_option("--tangent-weight", a->tangent_weight,
                   "weight of the tangential coefficient components against the normal one "
                   "(1: code them alike; smaller: the normal components first)")
@@ -76,6 +81,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   o.segment.level = a.segment_level;
   o.quantization_bits = a.quantization_bits;
   o.base_position_bits = a.base_bits;
+  o.base_normal_bits = a.base_normal_bits;
   o.tangent_weight = a.tangent_weight;
   o.threads = a.threads;
   o.reference_vertex_count = static_cast<uint32_t>(out.sr.original.vertex_count());
@@ -116,6 +122,8 @@ nlohmann::json encoded_json(const EncodedMesh& e) {
           {"step", e.step},
           {"level_weights", e.level_weights},
           {"tangent_weight", e.tangent_weight},
+          {"base_position_bits", e.base_position_bits},
+          {"base_normal_bits", e.base_normal_bits},
           {"layers", e.layers},
           {"estimated_distortion", e.estimated_distortion},
           {"parts",

@@ -30,9 +30,12 @@ inline constexpr char kContainerMagic[4] = {'S', 'R', 'W', 'V'};
 // of docs/format.md and chunk type 5 (distortion table). Version 3: the same container; the
 // codec header adds the tangent weight (f32 at offset 32), in [kMinTangentWeight, 1], and the
 // coefficient streams the tangential pair decision. Version 4: the same layout; the
-// coefficient streams take contexts from same-level neighbours too (docs/codec.md). Version 5
-// (current): the same layout; the streams code quiet groups of entries (docs/codec.md).
-inline constexpr uint16_t kContainerVersion = 5;
+// coefficient streams take contexts from same-level neighbours too (docs/codec.md). Version 5:
+// the same layout; the streams code quiet groups of entries (docs/codec.md). Version 6
+// (current): the codec header adds the base mesh's normal refinement (u8 bits, at most
+// kMaxBaseNormalBits, and f32 step, after the tangent weight), and with bits > 0 the base mesh
+// chunk is u32 Draco length, Draco, the refinement.
+inline constexpr uint16_t kContainerVersion = 6;
 inline constexpr uint16_t kContainerOldestVersion = 1;
 // Version 2 header: magic, version, flags, chunk count, index bytes, CRC. Index entries: u8
 // type, varint part, varint stream + 2, varint length, u32 CRC (7 to 20 bytes).
@@ -45,5 +48,6 @@ inline constexpr uint32_t kContainerIndexEntryBytesV1 = 16;
 inline constexpr uint32_t kContainerMaxChunks = 1u << 20;
 inline constexpr uint32_t kContainerMaxChunkBytes = 1u << 30;
 inline constexpr float kMinTangentWeight = 1.0f / 1024;
+inline constexpr int kMaxBaseNormalBits = 8;
 
 }  // namespace srwave::format

@@ -50,8 +50,13 @@ struct EncodeOptions {
   // in [1/1024, 1]; docs/codec.md, step 5, has the measurements behind the default.
   double tangent_weight = 0.125;
   // Draco quantisation of the base mesh (raised if vertices would merge). 0: automatic, one of
-  // 8, 9, 10, 11, 12, 14, 16 chosen by the rate allocation's slope (docs/codec.md, step 2).
+  // 6, 7, 8, 9, 10, 11, 12, 14, 16 chosen by the rate allocation's slope (docs/codec.md, step 2).
   int base_position_bits = 0;
+  // Normal refinement of the base (container version 6): each base vertex moves along its normal
+  // by a multiple of Draco's step / 2^k, so the normal has the precision of bits + k for about
+  // k bits a vertex (docs/codec.md, step 2). -1: automatic, 0 or round(log2(1/τ)) chosen with
+  // the Draco bits; 0: none; else k, at most 8.
+  int base_normal_bits = -1;
   // Budgets (at most one): the file's size in bytes, or the smallest file whose PSNR against the
   // SR input (vertex RMS, bbox-diagonal peak) reaches target_psnr. None: the whole stream.
   uint64_t max_bytes = 0;
@@ -85,8 +90,9 @@ struct EncodedMesh {
   uint32_t patch_count = 0;
   int segmentation_level = 0;
   double step = 0;
-  std::vector<double> level_weights;  // w_j, j = 1..J
-  double tangent_weight = 1;          // τ as stored (f32)
+  std::vector<double> level_weights;                 // w_j, j = 1..J
+  double tangent_weight = 1;                         // τ as stored (f32)
+  int base_position_bits = 0, base_normal_bits = 0;  // the base mesh's precision (chosen)
   uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0, coefficient_bytes = 0,
            container_bytes = 0;  // container: magic, index and the distortion table
   std::vector<StreamSummary> streams;
@@ -210,7 +216,9 @@ struct FileSummary {
   int clusters = 0;
   double step = 0;
   std::vector<double> level_weights;
-  double tangent_weight = 1;  // 1 in version 2 files
+  double tangent_weight = 1;   // 1 in version 2 files
+  int base_position_bits = 0;  // Draco's (informative)
+  int base_normal_bits = 0;    // normal refinement (version 6; 0: none)
   uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0;
   std::vector<StreamSummary> streams;
   struct Part {

@@ -8,6 +8,8 @@
 #include <map>
 #include <unordered_map>
 
+#include "codec/arithmetic_coder.h"
+#include "mesh/little_endian.h"
 #include "srwave/draco_mesh.h"
 
 namespace srwave::codec {
@@ -106,7 +108,85 @@ Result<std::vector<FaceMatch>> match_faces(std::span<const Tri> original,
   return match;
 }
 
+// The refinement's values go through a binary tree of 2^(k+2) - 1 models (node 1 the root),
+// each value as m + 2^(k+1) in k + 2 bits from the highest.
+struct RefinementModels {
+  explicit RefinementModels(int bits) : bits(bits + 2), tree(size_t{1} << (bits + 2)) {}
+  int bits;
+  std::vector<BitModel> tree;
+};
+
+// Draco's part and the refinement's of a version-6 chunk with refinement: u32 Draco length, the
+// Draco stream, the refinement (the rest).
+Result<std::pair<std::span<const uint8_t>, std::span<const uint8_t>>> split_chunk(
+    std::span<const uint8_t> bytes) {
+  if (bytes.size() < 4) return make_error(ErrorCode::kCorrupt, "base mesh chunk too short");
+  const auto draco = le::get<uint32_t>(bytes.data());
+  if (draco > bytes.size() - 4)
+    return make_error(
+        ErrorCode::kCorrupt,
+        fmt::format("base mesh: Draco part of {} bytes in a chunk of {}", draco, bytes.size()));
+  return std::pair{bytes.subspan(4, draco), bytes.subspan(4 + draco)};
+}
+
+// Moves every vertex along its normal by its value times the step (the same arithmetic on both
+// sides).
+void apply_normal_refinement(std::span<Vec3d> positions, std::span<const Vec3d> normals,
+                             std::span<const int32_t> values, float step) {
+  for (size_t i = 0; i < positions.size(); ++i)
+    positions[i] += (double(values[i]) * double(step)) * normals[i];
+}
+
+Result<std::vector<int32_t>> decode_normal_refinement(std::span<const uint8_t> bytes,
+                                                      std::span<const Vec3d> normals, int bits) {
+  RefinementModels m(bits);
+  ArithmeticDecoder decoder(bytes);
+  std::vector<int32_t> values(normals.size(), 0);
+  const int32_t offset = int32_t{1} << (bits + 1);
+  for (size_t i = 0; i < normals.size(); ++i) {
+    if (normals[i] == Vec3d{}) continue;
+    uint32_t node = 1;
+    for (int b = 0; b < m.bits; ++b) node = 2 * node + decoder.decode(m.tree[node]);
+    if (decoder.stopped() || decoder.corrupt())
+      return make_error(ErrorCode::kCorrupt, "base mesh: the normal refinement is cut or corrupt");
+    values[i] = static_cast<int32_t>(node - (1u << m.bits)) - offset;
+  }
+  return values;
+}
+
 }  // namespace
+
+std::vector<Vec3d> vertex_normals(std::span<const Vec3d> positions,
+                                  std::span<const Tri> triangles) {
+  std::vector<Vec3d> normals(positions.size());
+  for (const Tri& t : triangles) {
+    const Vec3d n = cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]);
+    for (uint32_t v : t) normals[v] += n;
+  }
+  for (Vec3d& n : normals) n = normalized(n);
+  return normals;
+}
+
+int32_t normal_refinement_value(double r, double step, int bits) {
+  const double limit = std::ldexp(1.0, bits + 1);
+  return static_cast<int32_t>(std::clamp(std::round(r / step), -limit, limit - 1));
+}
+
+std::vector<uint8_t> encode_normal_refinement(std::span<const int32_t> values, int bits) {
+  RefinementModels m(bits);
+  ArithmeticEncoder coder;
+  const int32_t offset = int32_t{1} << (bits + 1);
+  for (int32_t v : values) {
+    const auto u = static_cast<uint32_t>(v + offset);
+    uint32_t node = 1;
+    for (int b = m.bits - 1; b >= 0; --b) {
+      const bool bit = (u >> b) & 1;
+      coder.encode(bit, m.tree[node]);
+      node = 2 * node + bit;
+    }
+  }
+  return coder.finish();
+}
 
 DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions) {
   DracoBase b;
@@ -119,8 +199,11 @@ DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions) {
 }
 
 Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                     int position_bits, EncodedBase* previous,
+                                     int position_bits, int normal_bits, EncodedBase* previous,
                                      std::vector<uint8_t> coded) {
+  if (normal_bits < 0 || normal_bits > kMaxBaseNormalBits)
+    return make_error(ErrorCode::kInvalidArgument,
+                      fmt::format("base normal bits must be in [0, {}]", kMaxBaseNormalBits));
   const DracoBase grid = draco_base(h, positions);
   const TriMesh& base = grid.mesh;
   Error last{ErrorCode::kInvalidMesh, "no attempt"};
@@ -149,8 +232,28 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
     const auto vertices = static_cast<uint32_t>(decoded->vertex_count());
     EncodedBase out;
     out.bytes = std::move(bytes.value());
+    out.draco_bytes = out.bytes.size();
     out.position_bits = bits;
     out.base_positions = std::move(decoded->positions);
+    if (normal_bits > 0) {
+      out.normal_bits = normal_bits;
+      out.normal_step = static_cast<float>(step / std::ldexp(1.0, normal_bits));
+      const std::vector<Vec3d> normals = vertex_normals(out.base_positions, decoded->triangles);
+      // Vertices without a normal code nothing (the decoder skips them too).
+      std::vector<int32_t> values(vertices, 0), coded_values;
+      for (uint32_t i = 0; i < vertices; ++i) {
+        if (normals[i] == Vec3d{}) continue;
+        const Vec3d offset = base.positions[(*vertex_match)[i]] - out.base_positions[i];
+        values[i] = normal_refinement_value(dot(offset, normals[i]), out.normal_step, normal_bits);
+        coded_values.push_back(values[i]);
+      }
+      apply_normal_refinement(out.base_positions, normals, values, out.normal_step);
+      const std::vector<uint8_t> refinement = encode_normal_refinement(coded_values, normal_bits);
+      std::string length;
+      le::put<uint32_t>(length, static_cast<uint32_t>(out.draco_bytes));
+      out.bytes.insert(out.bytes.begin(), length.begin(), length.end());
+      out.bytes.insert(out.bytes.end(), refinement.begin(), refinement.end());
+    }
     // The hierarchy depends on the decoded faces only, the map on them and the vertex match.
     if (previous && decoded->triangles == previous->hierarchy.base_triangles &&
         previous->source_vertex.size() >= vertex_match->size() &&
@@ -171,11 +274,24 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
 }
 
 Result<DecodedBase> decode_base_mesh(std::span<const uint8_t> bytes, uint32_t vertices,
-                                     uint32_t faces, int levels, uint64_t max_faces) {
+                                     uint32_t faces, int levels, uint64_t max_faces,
+                                     int normal_bits, float normal_step) {
   if (levels < 0 || levels > kMaxLevels || uint64_t{faces} > (max_faces >> (2 * levels)))
     return make_error(ErrorCode::kLimit,
                       fmt::format("{} base faces and {} levels exceed the limit of {} faces", faces,
                                   levels, max_faces));
+  if (normal_bits < 0 || normal_bits > kMaxBaseNormalBits ||
+      (normal_bits > 0 && !(std::isfinite(normal_step) && normal_step > 0)))
+    return make_error(ErrorCode::kCorrupt,
+                      fmt::format("base mesh: normal refinement of {} bits and step {}",
+                                  normal_bits, normal_step));
+  std::span<const uint8_t> refinement;
+  if (normal_bits > 0) {
+    auto parts = split_chunk(bytes);
+    if (!parts) return parts.error();
+    bytes = parts->first;
+    refinement = parts->second;
+  }
   auto mesh = draco_decode(bytes);
   if (!mesh) return make_error(ErrorCode::kCorrupt, "base mesh: " + mesh.error().message);
   if (mesh->vertex_count() != vertices || mesh->face_count() != faces)
@@ -185,6 +301,12 @@ Result<DecodedBase> decode_base_mesh(std::span<const uint8_t> bytes, uint32_t ve
                     mesh->vertex_count(), mesh->face_count(), vertices, faces));
   auto hierarchy = build_hierarchy(mesh->triangles, vertices, levels, "base mesh");
   if (!hierarchy) return make_error(ErrorCode::kCorrupt, hierarchy.error().message);
+  if (normal_bits > 0) {
+    const std::vector<Vec3d> normals = vertex_normals(mesh->positions, mesh->triangles);
+    auto values = decode_normal_refinement(refinement, normals, normal_bits);
+    if (!values) return values.error();
+    apply_normal_refinement(mesh->positions, normals, *values, normal_step);
+  }
   return DecodedBase{std::move(hierarchy.value()), std::move(mesh->positions)};
 }
 

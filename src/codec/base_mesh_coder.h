@@ -2,12 +2,19 @@
 // parallelogram-predicted quantised positions). Draco reorders vertices and faces, so the
 // encoder adopts the decoded base as the decoder will see it and maps its whole SR hierarchy
 // onto the hierarchy built from that base.
+//
+// Since container version 6 the chunk may add a *normal refinement*: Draco's grid is coarse and
+// each vertex then moves along its normal (of the Draco-decoded base) by a multiple of a finer
+// step. The surface moves with the normal error and barely with the tangential one (the
+// coefficients' tangent weight, docs/codec.md step 5), so k refinement bits give the normal the
+// precision of Draco at bits + k for about k + 0.3 bits a vertex, where Draco would spend 3k.
 #pragma once
 
 #include <cstdint>
 #include <span>
 #include <vector>
 
+#include "srwave/format.h"
 #include "srwave/hierarchy.h"
 #include "srwave/mesh.h"
 #include "srwave/result.h"
@@ -15,9 +22,16 @@
 
 namespace srwave::codec {
 
+// Normal refinement bits above Draco's grid: at most format::kMaxBaseNormalBits (its values fit
+// in k + 2 bits).
+using format::kMaxBaseNormalBits;
+
 struct EncodedBase {
-  std::vector<uint8_t> bytes;           // Draco
+  std::vector<uint8_t> bytes;           // the chunk: Draco, then the refinement if any
+  size_t draco_bytes = 0;               // Draco's part of `bytes`
   int position_bits = 0;                // what was used (raised when vertices would merge)
+  int normal_bits = 0;                  // refinement bits k (0: none)
+  float normal_step = 0;                // refinement step: Draco's step / 2^k, as stored (f32)
   SrHierarchy hierarchy;                // the decoder's hierarchy
   std::vector<uint32_t> source_vertex;  // per vertex of `hierarchy`: vertex of the input one
   std::vector<Vec3d> base_positions;    // decoded (quantised) base positions, decoder order
@@ -34,13 +48,26 @@ struct DracoBase {
 };
 DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions);
 
+// Unit area-weighted vertex normals of a mesh ((0, 0, 0) where they cancel). Both sides compute
+// them from the Draco-decoded base with this function, so they agree bit for bit.
+std::vector<Vec3d> vertex_normals(std::span<const Vec3d> positions, std::span<const Tri> triangles);
+
+// The refinement value of a normal offset r for `step` and k bits: round(r / step), clamped to
+// the [-2^(k+1), 2^(k+1)) the chunk can hold (|r| <= sqrt(3)/2 Draco steps needs |m| < 0.87 2^k
+// + 1).
+int32_t normal_refinement_value(double r, double step, int bits);
+// The refinement's bytes: the values range coded through a binary tree of adaptive models.
+std::vector<uint8_t> encode_normal_refinement(std::span<const int32_t> values, int bits);
+
 // Codes the base of `h` (positions in `h` order) at `position_bits` (raised by 2 up to 24 while
-// two base vertices share a quantisation cell). `previous`, an earlier result for the same `h`
-// and positions, gives up its hierarchy and map when Draco orders the new base like its base
-// (they are what building them again would give). `coded`, when not empty, is Draco's coding of
-// this base at `position_bits` (a caller that has it spares a run).
+// two base vertices share a quantisation cell), with `normal_bits` of normal refinement (0:
+// none). `previous`, an earlier result for the same `h` and positions, gives up its hierarchy
+// and map when Draco orders the new base like its base (they are what building them again
+// would give). `coded`, when not empty, is Draco's coding of this base at `position_bits` (a
+// caller that has it spares a run).
 Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                     int position_bits, EncodedBase* previous = nullptr,
+                                     int position_bits, int normal_bits = 0,
+                                     EncodedBase* previous = nullptr,
                                      std::vector<uint8_t> coded = {});
 
 struct DecodedBase {
@@ -50,7 +77,9 @@ struct DecodedBase {
 
 // Decodes the chunk and builds `levels` of subdivision on it. The declared counts must match
 // what Draco returns; more than `max_faces` finest faces is a kLimit error (before allocating).
+// `normal_bits` and `normal_step` are the codec header's (0: a chunk of Draco alone).
 Result<DecodedBase> decode_base_mesh(std::span<const uint8_t> bytes, uint32_t vertices,
-                                     uint32_t faces, int levels, uint64_t max_faces);
+                                     uint32_t faces, int levels, uint64_t max_faces,
+                                     int normal_bits = 0, float normal_step = 0);
 
 }  // namespace srwave::codec

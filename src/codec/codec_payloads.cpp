@@ -43,13 +43,17 @@ std::vector<uint8_t> write_codec_header(const CodecHeader& h) {
   put<uint32_t>(out, h.base_faces);
   put<uint32_t>(out, h.reference_vertex_count);
   put<float>(out, h.tangent_weight);
+  put<uint8_t>(out, static_cast<uint8_t>(h.base_normal_bits));
+  put<float>(out, h.base_normal_step);
   for (float w : h.level_weights) put<float>(out, w);
   return to_bytes(out);
 }
 
 Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes, uint16_t container_version) {
-  // Version 3 adds the tangent weight after the fixed fields.
-  const size_t fixed = kHeaderFixedBytes + (container_version >= 3 ? 4 : 0);
+  // Version 3 adds the tangent weight after the fixed fields, version 6 the base mesh's normal
+  // refinement (u8 bits, f32 step) after it.
+  const size_t fixed =
+      kHeaderFixedBytes + (container_version >= 3 ? 4 : 0) + (container_version >= 6 ? 5 : 0);
   if (bytes.size() < fixed) return corrupt("codec header too short");
   const uint8_t* p = bytes.data();
   CodecHeader h;
@@ -79,6 +83,14 @@ Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes, uint16_t c
           h.tangent_weight <= 1))
       return corrupt(fmt::format("codec header: tangent weight {} outside [{}, 1]",
                                  h.tangent_weight, format::kMinTangentWeight));
+  }
+  if (container_version >= 6) {
+    h.base_normal_bits = p[kHeaderFixedBytes + 4];
+    h.base_normal_step = get<float>(p + kHeaderFixedBytes + 5);
+    if (h.base_normal_bits > format::kMaxBaseNormalBits ||
+        (h.base_normal_bits > 0 && !(std::isfinite(h.base_normal_step) && h.base_normal_step > 0)))
+      return corrupt(fmt::format("codec header: base normal refinement of {} bits, step {}",
+                                 h.base_normal_bits, h.base_normal_step));
   }
   for (int j = 0; j < h.levels; ++j) {
     const float w = get<float>(p + fixed + 4 * j);

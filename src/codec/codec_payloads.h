@@ -27,8 +27,12 @@ struct CodecHeader {
   // τ: the tangent and bitangent components are coded times w_j·τ, the normal times w_j
   // (container version 3; version 2 files have none, i.e. τ = 1).
   float tangent_weight = 1;
+  // The base mesh chunk's normal refinement (container version 6; none before): k bits, 0..8,
+  // and its step (> 0 when k > 0), base_mesh_coder.h.
+  int base_normal_bits = 0;
+  float base_normal_step = 0;
 };
-// Writes the current container version's header; reads that of `container_version` (2 or 3).
+// Writes the current container version's header; reads that of `container_version` (2 to 6).
 std::vector<uint8_t> write_codec_header(const CodecHeader& header);
 Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes, uint16_t container_version);
 

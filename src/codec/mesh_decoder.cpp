@@ -93,7 +93,8 @@ Result<Model> read_model(const FileLayout& layout, uint64_t max_faces, const std
   if (!header) return named(header.error());
   m.header = std::move(header.value());
   auto base = decode_base_mesh(layout.base->bytes, m.header.base_vertices, m.header.base_faces,
-                               m.header.levels, max_faces);
+                               m.header.levels, max_faces, m.header.base_normal_bits,
+                               m.header.base_normal_step);
   if (!base) return named(base.error());
   m.base = std::move(base.value());
   const SrHierarchy& h = m.base.hierarchy;
@@ -367,6 +368,8 @@ Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file, const std
   s.step = model->header.step;
   s.level_weights.assign(model->header.level_weights.begin(), model->header.level_weights.end());
   s.tangent_weight = model->header.tangent_weight;
+  s.base_position_bits = model->header.base_position_bits;
+  s.base_normal_bits = model->header.base_normal_bits;
   s.header_bytes = layout->header->length;
   s.base_bytes = layout->base->length;
   s.segmentation_bytes = layout->segmentation->length;

@@ -34,6 +34,7 @@ constexpr uint64_t kContainerFixed = format::kContainerHeaderBytes + 4;  // head
 // Automatic base precision: the first encoding uses a guess, then the Lagrangian choice among
 // the candidates (base_precision.h) may ask for one more encoding of the coefficients.
 constexpr int kGuessBudgeted = 14, kGuessFull = 16;
+constexpr int kBaseRounds = 3;
 
 // The first guess of the automatic base precision under a byte budget (a wrong guess costs a
 // second encoding). What the choice picked at 0.25, 0.5, 1, 2, 3, 4 and 6 bits per SR vertex: on
@@ -75,6 +76,10 @@ Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const En
     return make_error(ErrorCode::kInvalidArgument, "quantisation bits must be in [4, 24]");
   if (o.base_position_bits != 0 && (o.base_position_bits < 4 || o.base_position_bits > 24))
     return make_error(ErrorCode::kInvalidArgument, "base position bits must be 0 or in [4, 24]");
+  if (o.base_normal_bits < -1 || o.base_normal_bits > format::kMaxBaseNormalBits)
+    return make_error(ErrorCode::kInvalidArgument,
+                      fmt::format("base normal bits must be -1 (automatic) or in [0, {}]",
+                                  format::kMaxBaseNormalBits));
   if (o.max_bytes && o.target_psnr > 0)
     return make_error(ErrorCode::kInvalidArgument, "give a byte budget or a PSNR target, not both");
   if (o.target_psnr < 0 || !std::isfinite(o.target_psnr))
@@ -103,15 +108,15 @@ class Encoder {
   Result<EncodedMesh> run();
 
  private:
-  Status prepare_base(int bits);
+  Status prepare_base(BasePrecision precision);
   Status prepare_patches();
   void prepare_coefficients();
   void closed_loop();
   Status entropy_code(uint64_t max_bytes);
   void write_fixed_chunks();
-  Status encode_coefficient_streams(int bits, uint64_t max_bytes);
+  Status encode_coefficient_streams(BasePrecision precision, uint64_t max_bytes);
   uint64_t fixed_bytes() const;
-  int choose_base_bits(uint64_t budget);
+  BasePrecision choose_base(uint64_t budget);
   Result<uint64_t> psnr_budget(EncodedMesh* out);
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out, bool reconstruct = true);
   std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
@@ -122,6 +127,7 @@ class Encoder {
 
   EncodedBase base_;
   std::vector<uint8_t> chosen_base_bytes_;  // Draco's coding at the chosen bits, if made there
+  bool choice_had_slope_ = false;           // the last choice's allocation took a segment
   Segmentation segmentation_;
   PatchTransform transform_;
   std::vector<Vec3d> target_;  // SR input in decoder order (exact base)
@@ -147,10 +153,11 @@ class Encoder {
 
 // Codes the base mesh; a new base that Draco orders like the previous one keeps the hierarchy
 // and everything built on it (only the coefficients depend on the quantised positions).
-Status Encoder::prepare_base(int bits) {
+Status Encoder::prepare_base(BasePrecision precision) {
   auto t = Clock::now();
-  auto base = encode_base_mesh(input_h_, input_positions_, bits, target_.empty() ? nullptr : &base_,
-                               std::move(chosen_base_bytes_));
+  auto base =
+      encode_base_mesh(input_h_, input_positions_, precision.position_bits, precision.normal_bits,
+                       target_.empty() ? nullptr : &base_, std::move(chosen_base_bytes_));
   chosen_base_bytes_.clear();
   if (!base) return base.error();
   const bool same_order = base->kept_previous;
@@ -498,15 +505,24 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out, bool re
   }
 }
 
-int Encoder::choose_base_bits(uint64_t budget) {
+BasePrecision Encoder::choose_base(uint64_t budget) {
   std::vector<RdCurve> curves;
   for (const CodedStream& s : streams_) curves.push_back(s.curve);
   const uint64_t fixed = fixed_bytes() + streams_.size() * (kChunkIndex + 2);
   const uint64_t coefficients =
       budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
-  return choose_base_position_bits(input_h_, input_positions_, curves,
-                                   allocate(curves, coefficients), base_, tangent_weight_,
-                                   &chosen_base_bytes_);
+  std::vector<int> position_bits, normal_bits;
+  if (o_.base_position_bits != 0) position_bits.push_back(o_.base_position_bits);
+  if (o_.base_normal_bits >= 0) {
+    normal_bits.push_back(o_.base_normal_bits);
+  } else {
+    normal_bits.push_back(0);
+    if (const int k = balanced_normal_bits(tangent_weight_); k > 0) normal_bits.push_back(k);
+  }
+  const Allocation a = allocate(curves, coefficients);
+  choice_had_slope_ = !a.taken.empty();
+  return choose_base_precision(input_h_, input_positions_, curves, a, base_, tangent_weight_,
+                               position_bits, normal_bits, &chosen_base_bytes_);
 }
 
 void Encoder::write_fixed_chunks() {
@@ -516,6 +532,8 @@ void Encoder::write_fixed_chunks() {
   header.border = o_.border;
   header.segmentation_level = segmentation_.level;
   header.base_position_bits = base_.position_bits;
+  header.base_normal_bits = base_.normal_bits;
+  header.base_normal_step = base_.normal_step;
   header.step = step_;
   header.rounding = 0;
   header.base_vertices = h.base_vertex_count();
@@ -531,8 +549,8 @@ void Encoder::write_fixed_chunks() {
 }
 
 // Everything that depends on the quantised base: coefficients, streams, fixed chunks.
-Status Encoder::encode_coefficient_streams(int bits, uint64_t max_bytes) {
-  SRWAVE_TRY(prepare_base(bits));
+Status Encoder::encode_coefficient_streams(BasePrecision precision, uint64_t max_bytes) {
+  SRWAVE_TRY(prepare_base(precision));
   if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
   prepare_coefficients();
   write_fixed_chunks();
@@ -566,13 +584,17 @@ Result<uint64_t> Encoder::psnr_budget(EncodedMesh* out) {
 Result<EncodedMesh> Encoder::run() {
   const auto start = Clock::now();
   SRWAVE_TRY(validate(input_h_, input_positions_, o_));
-  const bool automatic = o_.base_position_bits == 0;
+  const bool automatic = o_.base_position_bits == 0 || o_.base_normal_bits < 0;
   // Streams past the file's budget are never used (a PSNR target needs them whole).
   const uint64_t stream_limit = o_.max_bytes ? o_.max_bytes : UINT64_MAX;
-  const int guess = !automatic     ? o_.base_position_bits
-                    : o_.max_bytes ? guess_base_bits(o_.max_bytes, input_h_.total_vertex_count())
-                    : o_.target_psnr > 0 ? kGuessBudgeted
-                                         : kGuessFull;
+  BasePrecision guess;
+  guess.position_bits = o_.base_position_bits != 0 ? o_.base_position_bits
+                        : o_.max_bytes
+                            ? guess_base_bits(o_.max_bytes, input_h_.total_vertex_count())
+                        : o_.target_psnr > 0 ? kGuessBudgeted
+                                             : kGuessFull;
+  guess.normal_bits =
+      o_.base_normal_bits >= 0 ? o_.base_normal_bits : balanced_normal_bits(tangent_weight_);
   SRWAVE_TRY(encode_coefficient_streams(guess, stream_limit));
 
   const auto t = Clock::now();
@@ -586,12 +608,16 @@ Result<EncodedMesh> Encoder::run() {
     return Ok{};
   };
   SRWAVE_TRY(find_budget());
-  if (automatic) {
-    const int bits = choose_base_bits(budget);
-    if (bits != base_.position_bits) {
-      SRWAVE_TRY(encode_coefficient_streams(bits, stream_limit));
-      SRWAVE_TRY(find_budget());
-    }
+  // The choice depends on the coding it starts from: when the guess left no coefficient bytes
+  // (no slope to weigh the error by) it can only pick the smallest base, so it chooses once more
+  // from that coding (at most kBaseRounds codings in all).
+  for (int round = 1; automatic && round < kBaseRounds; ++round) {
+    const BasePrecision chosen = choose_base(budget);
+    if (chosen.position_bits == base_.position_bits && chosen.normal_bits == base_.normal_bits)
+      break;
+    SRWAVE_TRY(encode_coefficient_streams(chosen, stream_limit));
+    SRWAVE_TRY(find_budget());
+    if (choice_had_slope_) break;
   }
   auto file = assemble(budget, &out, o_.reconstruct);
   if (!file) return file.error();
@@ -605,6 +631,8 @@ Result<EncodedMesh> Encoder::run() {
   out.step = step_;
   out.level_weights = weights_;
   out.tangent_weight = tangent_weight_;
+  out.base_position_bits = base_.position_bits;
+  out.base_normal_bits = base_.normal_bits;
   seconds_.total = seconds_since(start);
   out.seconds = seconds_;
   return out;
