@@ -29,7 +29,7 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
       ->capture_default_str()
       ->check(CLI::Range(4, 24));
   sub->add_option("--base-bits", a->base_bits,
-                  "Draco quantisation bits of the base mesh [default: automatic, 6 to 16 by the "
+                  "Draco quantisation bits of the base mesh [default: automatic, 8 to 16 by the "
                   "rate allocation]")
       ->check(CLI::Range(4, 24));
   sub->add_option("--base-normal-bits", a->base_normal_bits,

@@ -50,7 +50,7 @@ struct EncodeOptions {
   // in [1/1024, 1]; docs/codec.md, step 5, has the measurements behind the default.
   double tangent_weight = 0.125;
   // Draco quantisation of the base mesh (raised if vertices would merge). 0: automatic, one of
-  // 6, 7, 8, 9, 10, 11, 12, 14, 16 chosen by the rate allocation's slope (docs/codec.md, step 2).
+  // 8, 9, 10, 11, 12, 14, 16 chosen by the rate allocation's slope (docs/codec.md, step 2).
   int base_position_bits = 0;
   // Normal refinement of the base (container version 6): each base vertex moves along its normal
   // by a multiple of Draco's step / 2^k, so the normal has the precision of bits + k for about

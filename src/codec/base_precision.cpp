@@ -2,6 +2,7 @@
 #include "codec/base_precision.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -11,6 +12,49 @@
 #include "srwave/wavelet.h"
 
 namespace srwave::codec {
+
+namespace {
+
+// Whether two of the points round to the same point of Draco's grid at `bits`.
+bool shares_a_cell(std::span<const Vec3d> points, const DracoBase& grid, int bits) {
+  const double step = grid.step(bits);
+  std::vector<std::array<int64_t, 3>> cells;
+  for (const Vec3d& p : points) {
+    std::array<int64_t, 3> c;
+    for (int d = 0; d < 3; ++d) c[d] = std::llround((p[d] - grid.box.min[d]) / step);
+    cells.push_back(c);
+  }
+  std::sort(cells.begin(), cells.end());
+  return std::adjacent_find(cells.begin(), cells.end()) != cells.end();
+}
+
+// The weight of a base vertex's tangential error against its normal error. A tangential move t
+// of the vertex moves the plane of an adjacent face f by about t . (n_f - n_v) (t is normal to
+// n_v), which averages to |t|^2 |P(n_f - n_v)|^2 / 2 over the directions of t in the tangent
+// plane (P: the projection onto it): on a flat part the vertex slides within the surface, on a
+// curved coarse base it bends it. The finer levels' details take up part of the bend, and
+// kBend = 1/8 instead of that 1/2 is measured (docs/rd_settings.md: 1/2 gave up lion-head's
+// gain, 1/32 kept camel remeshed's loss). Plus tau^2, the coefficients' own tangential weight.
+constexpr double kBend = 1.0 / 8;
+std::vector<double> tangential_weights(const TriMesh& base, std::span<const Vec3d> normals,
+                                       double tau2) {
+  std::vector<double> sum(base.positions.size(), 0.0);
+  std::vector<uint32_t> count(base.positions.size(), 0);
+  for (const Tri& t : base.triangles) {
+    const Vec3d& a = base.positions[t[0]];
+    const Vec3d face = normalized(cross(base.positions[t[1]] - a, base.positions[t[2]] - a));
+    for (uint32_t v : t) {
+      const Vec3d d = face - normals[v];
+      const Vec3d in_plane = d - dot(d, normals[v]) * normals[v];
+      sum[v] += kBend * squared_norm(in_plane);
+      ++count[v];
+    }
+  }
+  for (size_t v = 0; v < sum.size(); ++v) sum[v] = tau2 + (count[v] ? sum[v] / count[v] : 0.0);
+  return sum;
+}
+
+}  // namespace
 
 int balanced_normal_bits(double tangent_weight) {
   const double bits = std::round(-std::log2(tangent_weight));
@@ -39,7 +83,16 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   const DracoBase grid = draco_base(h, positions);
   const TriMesh& base = grid.mesh;
   const std::vector<Vec3d> normals = vertex_normals(base.positions, base.triangles);
+  const std::vector<double> tangential = tangential_weights(base, normals, tau2);
   if (position_bits.empty()) position_bits = kBasePositionBitsCandidates;
+  // The bits encode_base_mesh will use: raised by 2 while two vertices share a grid cell.
+  std::vector<int> effective_bits;
+  for (int bits : position_bits) {
+    while (bits < 24 && shares_a_cell(base.positions, grid, bits)) bits += 2;
+    if (std::find(effective_bits.begin(), effective_bits.end(), bits) == effective_bits.end())
+      effective_bits.push_back(bits);
+  }
+  position_bits = effective_bits;
 
   struct Candidate {
     BasePrecision precision;
@@ -70,7 +123,7 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
           values.push_back(normal_refinement_value(normal, refined_step, k));
           left = normal - values.back() * refined_step;
         }
-        c.error += left * left + tau2 * std::max(all - normal * normal, 0.0);
+        c.error += left * left + tangential[v] * std::max(all - normal * normal, 0.0);
       }
       if (k > 0) c.extra = 4 + encode_normal_refinement(values, k).size();
       candidates.push_back(c);

@@ -13,7 +13,7 @@
 
 namespace srwave::codec {
 
-inline constexpr int kBasePositionBitsCandidates[] = {6, 7, 8, 9, 10, 11, 12, 14, 16};
+inline constexpr int kBasePositionBitsCandidates[] = {8, 9, 10, 11, 12, 14, 16};
 
 // The normal refinement bits that balance the tangent weight τ: the tangential error counts τ^2,
 // so its step may be 1/τ times the normal's (round(log2(1/τ)), 0 for τ = 1).
