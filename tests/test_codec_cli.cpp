@@ -97,6 +97,38 @@ TEST(CodecCli, TangentWeightOption) {
         << bad;
 }
 
+// --base-bits and --base-normal-bits reach the file (encode and info report them; the
+// refinement decodes); values outside their ranges are usage errors.
+TEST(CodecCli, BasePrecisionOptions) {
+  const std::string dir = testing::temp_dir();
+  for (const char* k : {"0", "3"}) {
+    const std::string srw = dir + "/b" + k + ".srw", out = dir + "/b" + k + ".ply";
+    auto enc = run_cli({"encode", sr_sample(), "-o", srw, "--bytes", "6000", "--base-bits", "10",
+                        "--base-normal-bits", k, "--json"});
+    ASSERT_EQ(enc.exit_code, 0) << enc.err;
+    const auto e = nlohmann::json::parse(enc.out);
+    EXPECT_EQ(e["base_position_bits"], 10);
+    EXPECT_EQ(e["base_normal_bits"], std::stoi(k));
+    auto info = run_cli({"info", srw, "--json"});
+    ASSERT_EQ(info.exit_code, 0) << info.err;
+    const auto i = nlohmann::json::parse(info.out);
+    EXPECT_EQ(i["base_position_bits"], 10);
+    EXPECT_EQ(i["base_normal_bits"], std::stoi(k));
+    EXPECT_EQ(run_cli({"decode", srw, "-o", out}).exit_code, 0);
+  }
+  // The refinement's bytes are in the base mesh chunk.
+  const auto base_bytes = [&](const char* k) {
+    auto info = run_cli({"info", dir + "/b" + k + ".srw", "--json"});
+    return nlohmann::json::parse(info.out)["chunks"]["base_mesh"].get<uint64_t>();
+  };
+  EXPECT_GT(base_bytes("3"), base_bytes("0"));
+  for (const char* bad : {"-1", "9", "x"})
+    EXPECT_EQ(run_cli({"encode", sr_sample(), "-o", dir + "/bad.srw", "--base-normal-bits", bad})
+                  .exit_code,
+              2)
+        << bad;
+}
+
 // --no-psnr skips the reconstruction only: the same file, no PSNR reported.
 TEST(CodecCli, NoPsnrWritesTheSameFile) {
   const std::string dir = testing::temp_dir();
