@@ -155,9 +155,13 @@ TEST(MeshCodec, BudgetedFileDecodesToTheEncodersReconstruction) {
 
 // The automatic base precision (one encoding, a second one when the first guess is not the
 // choice) is close to the best fixed one and still decodes to the encoder's reconstruction.
+// With tangent weight 1 the allocation weighs every component alike, as the vertex PSNR does
+// (with the default 1/8 it puts the tangential error last on purpose, and the normal
+// refinement is then a candidate: what that gains is measured in docs/rd_settings.md).
 TEST(MeshCodec, AutomaticBasePrecisionIsNearTheBestFixedOne) {
   for (uint64_t budget : {uint64_t{2500}, uint64_t{6000}, uint64_t{20000}, uint64_t{0}}) {
     EncodeOptions o;
+    o.tangent_weight = 1;
     o.max_bytes = budget;
     auto e = encode_mesh(sample().hierarchy, sample().positions, o);
     ASSERT_TRUE(e.ok()) << e.error().message;

@@ -15,6 +15,9 @@ namespace srwave::codec {
 
 namespace {
 
+// A second coding of the coefficients doubles the encoder's time: only for 0.1 dB or more.
+constexpr double kSwitchDb = 0.1;
+
 // Whether two of the points round to the same point of Draco's grid at `bits`.
 bool shares_a_cell(std::span<const Vec3d> points, const DracoBase& grid, int bits) {
   const double step = grid.step(bits);
@@ -159,12 +162,24 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
     evaluate(c);
   }
   BasePrecision best{current.position_bits, current.normal_bits};
-  double chosen = INFINITY;
-  for (const Candidate& c : candidates)
-    if (c.cost < chosen) {
-      chosen = c.cost, best = c.precision;
-      if (chosen_bytes) *chosen_bytes = draco[c.bits_index];
-    }
+  double chosen = INFINITY, current_cost = INFINITY, current_error = 0;
+  const Candidate* pick = nullptr;
+  for (const Candidate& c : candidates) {
+    if (c.precision.position_bits == current.position_bits &&
+        c.precision.normal_bits == current.normal_bits)
+      current_cost = c.cost, current_error = gain * c.error;
+    if (c.cost < chosen) chosen = c.cost, pick = &c;
+  }
+  // Another precision costs another coding of every coefficient: worth it only when it lowers
+  // the Lagrangian cost (distortion at equal rate, to first order) by kSwitchDb of the file's.
+  const double switch_share = 1 - std::pow(10.0, -kSwitchDb / 10);
+  if (std::isfinite(current_cost) && std::isfinite(slope) &&
+      current_cost - chosen <= switch_share * (a.distortion + current_error))
+    return best;
+  if (pick) {
+    best = pick->precision;
+    if (chosen_bytes) *chosen_bytes = draco[pick->bits_index];
+  }
   return best;
 }
 

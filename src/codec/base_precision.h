@@ -31,8 +31,10 @@ struct BasePrecision {
 // tangent_weight^2 (the normals of the input base). Candidates: `position_bits` (empty: all of
 // kBasePositionBitsCandidates) times `normal_bits`. `h` and `positions` are the caller's SR
 // mesh and `current` its base as encode_base_mesh coded it (its size is reused; its precision is
-// returned if Draco codes no candidate). `chosen_bytes`, if given, receives Draco's bytes of the
-// choice when they were coded here (else it is left empty).
+// returned if Draco codes no candidate, and when no candidate lowers the cost by more than
+// 0.1 dB of the file's distortion: another precision means coding every coefficient again).
+// `chosen_bytes`, if given, receives Draco's bytes of the choice when they were coded here
+// (else it is left empty).
 BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d> positions,
                                     std::span<const RdCurve> curves, const Allocation& a,
                                     const EncodedBase& current, double tangent_weight,
