@@ -15,7 +15,7 @@ meshes="$build/data-cache/data/meshes"
 runs=(
   "armadillo|armadillo|--base-vertices 1500 --levels 4"
   "bunny00|bunny00|"
-  "lion-head|lion-head|--base-vertices 520 --levels 4 --base-max-error 0.5"
+  "lion-head|lion-head|--base-vertices 500 --levels 4 --base-max-error 0.5"
   "elephant|elephant|"
   "fandisk|fandisk|--base-vertices 100 --levels 4"
   "camel|camel|--remesh never"
