@@ -312,6 +312,18 @@ void code_both_versions(const Sample& s, int newer_version, int older_version, d
   ::testing::Test::RecordProperty("newer_bytes", static_cast<int>(newer.bytes.size()));
 }
 
+// At every truncation point where the older stream has more than `from` and fewer than `until`
+// bytes, the newer one has fewer than (100 - percent) % of them.
+void expect_shorter(const EncodedCoefficients& newer, const EncodedCoefficients& older,
+                    uint64_t from, uint64_t until, uint64_t percent) {
+  for (size_t k = 0; k < newer.truncation_points.size(); ++k) {
+    const uint64_t a = newer.truncation_points[k].bytes, b = older.truncation_points[k].bytes;
+    if (b > from && b < until) {
+      EXPECT_LT(a, b * (100 - percent) / 100) << k;
+    }
+  }
+}
+
 // Version 4's neighbour contexts on detail that clusters in space (the sphere is rough on one
 // side only): the same bits, at least 2 % fewer bytes than version 3 at every truncation point
 // past the first 500 bytes (3.4 % over the whole stream; 5-9 % in the middle planes).
@@ -319,12 +331,7 @@ TEST(BitplaneCoder, NeighbourContextsShortenClusteredDetail) {
   EncodedCoefficients v4, v3;
   code_both_versions(rough_above(0.2, 3), 4, 3, 1e-4, v4, v3);
   if (HasFatalFailure()) return;
-  for (size_t k = 0; k < v4.truncation_points.size(); ++k) {
-    const uint64_t a = v4.truncation_points[k].bytes, b = v3.truncation_points[k].bytes;
-    if (b > 500) {
-      EXPECT_LT(a, b * 98 / 100) << k;
-    }
-  }
+  expect_shorter(v4, v3, 500, UINT64_MAX, 2);
 }
 
 // Detail on a small part of the surface (a cap), nothing elsewhere: most groups of eight
@@ -335,15 +342,8 @@ TEST(BitplaneCoder, QuietGroupsShortenSparseDetail) {
   EncodedCoefficients v5, v4;
   code_both_versions(rough_above(0.8, 5), 5, 4, 1e-5, v5, v4);
   if (HasFatalFailure()) return;
-  for (size_t k = 0; k < v5.truncation_points.size(); ++k) {
-    const uint64_t a = v5.truncation_points[k].bytes, b = v4.truncation_points[k].bytes;
-    if (b > 300) {
-      EXPECT_LT(a, b) << k;
-    }
-    if (b > 300 && b < 1000) {
-      EXPECT_LT(a, b * 98 / 100) << k;
-    }
-  }
+  expect_shorter(v5, v4, 300, UINT64_MAX, 0);
+  expect_shorter(v5, v4, 300, 1000, 2);
 }
 
 TEST(BitplaneCoder, EveryPrefixIsACoarserQuantisation) {

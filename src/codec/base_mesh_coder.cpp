@@ -207,7 +207,7 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
   const DracoBase grid = draco_base(h, positions);
   const TriMesh& base = grid.mesh;
   Error last{ErrorCode::kInvalidMesh, "no attempt"};
-  for (int bits = position_bits; bits <= 24; bits += 2) {
+  for (int bits = position_bits; bits <= kMaxBasePositionBits; bits += kBaseBitsRaise) {
     auto bytes = bits == position_bits && !coded.empty()
                      ? Result<std::vector<uint8_t>>(std::move(coded))
                      : draco_encode(base, {.position_bits = bits});
@@ -237,7 +237,7 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
     out.base_positions = std::move(decoded->positions);
     if (normal_bits > 0) {
       out.normal_bits = normal_bits;
-      out.normal_step = static_cast<float>(step / std::ldexp(1.0, normal_bits));
+      out.normal_step = normal_refinement_step(step, normal_bits);
       const std::vector<Vec3d> normals = vertex_normals(out.base_positions, decoded->triangles);
       // Vertices without a normal code nothing (the decoder skips them too).
       std::vector<int32_t> values(vertices, 0), coded_values;

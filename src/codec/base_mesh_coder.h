@@ -10,6 +10,8 @@
 // precision of Draco at bits + k for about k + 0.3 bits a vertex, where Draco would spend 3k.
 #pragma once
 
+#include <array>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -45,7 +47,23 @@ struct DracoBase {
   BoundingBox box;
   double range = 0;
   double step(int bits) const { return range / static_cast<double>((uint64_t{1} << bits) - 1); }
+  // The grid point p rounds to, in steps from the box's corner on each axis.
+  std::array<int64_t, 3> cell(const Vec3d& p, int bits) const {
+    const double s = step(bits);
+    return {std::llround((p.x - box.min.x) / s), std::llround((p.y - box.min.y) / s),
+            std::llround((p.z - box.min.z) / s)};
+  }
+  // p minus the grid point it rounds to.
+  Vec3d rounding_error(const Vec3d& p, int bits) const {
+    const double s = step(bits);
+    const std::array<int64_t, 3> c = cell(p, bits);
+    return {p.x - box.min.x - double(c[0]) * s, p.y - box.min.y - double(c[1]) * s,
+            p.z - box.min.z - double(c[2]) * s};
+  }
 };
+// encode_base_mesh raises Draco's bits by this step, up to the maximum, while two base vertices
+// would share a cell.
+inline constexpr int kBaseBitsRaise = 2, kMaxBasePositionBits = 24;
 DracoBase draco_base(const SrHierarchy& h, std::span<const Vec3d> positions);
 
 // Unit area-weighted vertex normals of a mesh ((0, 0, 0) where they cancel). Both sides compute
@@ -56,6 +74,10 @@ std::vector<Vec3d> vertex_normals(std::span<const Vec3d> positions, std::span<co
 // the [-2^(k+1), 2^(k+1)) the chunk can hold (|r| <= sqrt(3)/2 Draco steps needs |m| < 0.87 2^k
 // + 1).
 int32_t normal_refinement_value(double r, double step, int bits);
+// The refinement step of k bits on Draco's grid step, as the header stores it (f32).
+inline float normal_refinement_step(double draco_step, int bits) {
+  return static_cast<float>(draco_step / std::ldexp(1.0, bits));
+}
 // The refinement's bytes: the values range coded through a binary tree of adaptive models.
 std::vector<uint8_t> encode_normal_refinement(std::span<const int32_t> values, int bits);
 

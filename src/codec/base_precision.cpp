@@ -20,13 +20,8 @@ constexpr double kSwitchDb = 0.1;
 
 // Whether two of the points round to the same point of Draco's grid at `bits`.
 bool shares_a_cell(std::span<const Vec3d> points, const DracoBase& grid, int bits) {
-  const double step = grid.step(bits);
   std::vector<std::array<int64_t, 3>> cells;
-  for (const Vec3d& p : points) {
-    std::array<int64_t, 3> c;
-    for (int d = 0; d < 3; ++d) c[d] = std::llround((p[d] - grid.box.min[d]) / step);
-    cells.push_back(c);
-  }
+  for (const Vec3d& p : points) cells.push_back(grid.cell(p, bits));
   std::sort(cells.begin(), cells.end());
   return std::adjacent_find(cells.begin(), cells.end()) != cells.end();
 }
@@ -88,10 +83,11 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   const std::vector<Vec3d> normals = vertex_normals(base.positions, base.triangles);
   const std::vector<double> tangential = tangential_weights(base, normals, tau2);
   if (position_bits.empty()) position_bits = kBasePositionBitsCandidates;
-  // The bits encode_base_mesh will use: raised by 2 while two vertices share a grid cell.
+  // The bits encode_base_mesh will use: raised while two vertices share a grid cell.
   std::vector<int> effective_bits;
   for (int bits : position_bits) {
-    while (bits < 24 && shares_a_cell(base.positions, grid, bits)) bits += 2;
+    while (bits < kMaxBasePositionBits && shares_a_cell(base.positions, grid, bits))
+      bits += kBaseBitsRaise;
     if (std::find(effective_bits.begin(), effective_bits.end(), bits) == effective_bits.end())
       effective_bits.push_back(bits);
   }
@@ -109,17 +105,15 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
     // Draco rounds to a grid of step range / (2^bits - 1) from the box's corner: the error of
     // each vertex, its normal part refined (k > 0) to a multiple of step / 2^k, as the encoder
     // would (from Draco's decoded normals, which these approximate).
-    const double step = grid.step(position_bits[i]);
+    std::vector<Vec3d> rounding(base.positions.size());
+    for (size_t v = 0; v < rounding.size(); ++v)
+      rounding[v] = grid.rounding_error(base.positions[v], position_bits[i]);
     for (int k : normal_bits) {
       Candidate c{{position_bits[i], k}, i};
-      const double refined_step = static_cast<float>(step / std::ldexp(1.0, k));
+      const double refined_step = normal_refinement_step(grid.step(position_bits[i]), k);
       std::vector<int32_t> values;
       for (size_t v = 0; v < base.positions.size(); ++v) {
-        Vec3d e;
-        for (int d = 0; d < 3; ++d) {
-          const double x = base.positions[v][d] - grid.box.min[d];
-          e[d] = x - std::round(x / step) * step;
-        }
+        const Vec3d& e = rounding[v];
         const double normal = dot(e, normals[v]), all = squared_norm(e);
         double left = normal;
         if (k > 0 && normals[v] != Vec3d{}) {

@@ -116,7 +116,8 @@ class Encoder {
   void write_fixed_chunks();
   Status encode_coefficient_streams(BasePrecision precision, uint64_t max_bytes);
   uint64_t fixed_bytes() const;
-  BasePrecision choose_base(uint64_t budget);
+  // `weighed`: whether the allocation took a segment (a slope to weigh the base error by).
+  BasePrecision choose_base(uint64_t budget, bool* weighed);
   Result<uint64_t> psnr_budget(EncodedMesh* out);
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out, bool reconstruct = true);
   std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
@@ -127,7 +128,6 @@ class Encoder {
 
   EncodedBase base_;
   std::vector<uint8_t> chosen_base_bytes_;  // Draco's coding at the chosen bits, if made there
-  bool choice_had_slope_ = false;           // the last choice's allocation took a segment
   Segmentation segmentation_;
   PatchTransform transform_;
   std::vector<Vec3d> target_;  // SR input in decoder order (exact base)
@@ -505,7 +505,7 @@ Result<std::string> Encoder::assemble(uint64_t budget, EncodedMesh* out, bool re
   }
 }
 
-BasePrecision Encoder::choose_base(uint64_t budget) {
+BasePrecision Encoder::choose_base(uint64_t budget, bool* weighed) {
   std::vector<RdCurve> curves;
   for (const CodedStream& s : streams_) curves.push_back(s.curve);
   const uint64_t fixed = fixed_bytes() + streams_.size() * (kChunkIndex + 2);
@@ -520,7 +520,7 @@ BasePrecision Encoder::choose_base(uint64_t budget) {
     if (const int k = balanced_normal_bits(tangent_weight_); k > 0) normal_bits.push_back(k);
   }
   const Allocation a = allocate(curves, coefficients);
-  choice_had_slope_ = !a.taken.empty();
+  *weighed = !a.taken.empty();
   return choose_base_precision(input_h_, input_positions_, curves, a, base_, tangent_weight_,
                                position_bits, normal_bits, &chosen_base_bytes_);
 }
@@ -612,12 +612,13 @@ Result<EncodedMesh> Encoder::run() {
   // (no slope to weigh the error by) it can only pick the smallest base, so it chooses once more
   // from that coding (at most kBaseRounds codings in all).
   for (int round = 1; automatic && round < kBaseRounds; ++round) {
-    const BasePrecision chosen = choose_base(budget);
+    bool weighed = false;
+    const BasePrecision chosen = choose_base(budget, &weighed);
     if (chosen.position_bits == base_.position_bits && chosen.normal_bits == base_.normal_bits)
       break;
     SRWAVE_TRY(encode_coefficient_streams(chosen, stream_limit));
     SRWAVE_TRY(find_budget());
-    if (choice_had_slope_) break;
+    if (weighed) break;
   }
   auto file = assemble(budget, &out, o_.reconstruct);
   if (!file) return file.error();
