@@ -66,6 +66,14 @@ const SrMesh& sample() {
   return mesh;
 }
 
+// One cluster: one stream, so the encoder takes the lifted Butterfly (format version 7).
+EncodeOptions one_cluster(uint64_t budget = 0) {
+  EncodeOptions o;
+  o.segment.clusters = 1;
+  o.max_bytes = budget;
+  return o;
+}
+
 const EncodedMesh& full_encoding() {
   static const EncodedMesh e = *encode_mesh(sample().hierarchy, sample().positions, {});
   return e;
@@ -73,6 +81,18 @@ const EncodedMesh& full_encoding() {
 
 // The encoder's table of Butterfly synthesis gains is the measured one (10 digits), and the
 // gain grows by 4 per level in the limit.
+TEST(MeshCodec, LiftedSynthesisGainTableMatchesMeasurement) {
+  const std::vector<double> measured = measure_lifted_synthesis_gains(6);
+  ASSERT_EQ(measured.size(), 7u);
+  for (int l = 0; l <= 6; ++l) {
+    EXPECT_NEAR(lifted_synthesis_gain(l), measured[l], 1e-8 * measured[l]) << l;
+    // The update spreads a coefficient onto its edge's ends: less energy than the plain one.
+    EXPECT_LT(measured[l], measure_butterfly_synthesis_gains(6)[l]) << l;
+  }
+  EXPECT_NEAR(measured[6] / measured[5], 4.0, 1e-4);
+  EXPECT_DOUBLE_EQ(lifted_synthesis_gain(8), 16 * lifted_synthesis_gain(6));
+}
+
 TEST(MeshCodec, SynthesisGainTableMatchesMeasurement) {
   const std::vector<double> measured = measure_butterfly_synthesis_gains(6);
   ASSERT_EQ(measured.size(), 7u);
@@ -266,12 +286,18 @@ TEST(MeshCodec, PsnrTargetIsReachedWithASmallerFile) {
 // measure, and it too never grows.
 TEST(MeshCodec, EveryPrefixDecodesProgressively) {
   const TriMesh original = finest_mesh(sample().hierarchy, sample().positions);
-  for (double tangent_weight : {EncodeOptions{}.tangent_weight, 1.0}) {
-    SCOPED_TRACE(tangent_weight);
-    const bool surface = tangent_weight != 1.0;
+  struct Case {
+    double tangent_weight;
+    int clusters;  // 1: one stream, the lifted Butterfly
+  };
+  for (const Case c : {Case{EncodeOptions{}.tangent_weight, 2}, Case{1.0, 2},
+                       Case{EncodeOptions{}.tangent_weight, 1}}) {
+    SCOPED_TRACE(::testing::Message() << c.tangent_weight << " " << c.clusters);
+    const bool surface = c.tangent_weight != 1.0;
     EncodeOptions o;
     o.max_bytes = 30000;
-    o.tangent_weight = tangent_weight;
+    o.tangent_weight = c.tangent_weight;
+    o.segment.clusters = c.clusters;
     auto e = encode_mesh(sample().hierarchy, sample().positions, o);
     ASSERT_TRUE(e.ok()) << e.error().message;
     auto view = read_container(bytes_of(e->file));
@@ -538,6 +564,10 @@ TEST(MeshCodec, HostileHeadersGiveClearErrors) {
       "patches");
   expect_error(with_payload(file, ChunkType::kSegmentation, [](auto& p) { p.resize(6); }),
                "segmentation");
+  // The lifted transform in a file of several streams (an encoder writes it for one only).
+  ASSERT_GE(full_encoding().streams.size(), 2u);
+  expect_error(with_payload(file, ChunkType::kHeader, [](auto& p) { p[41] = 1; }),
+               "lifted transform");
 }
 
 TEST(MeshCodec, RejectsBadInputAndOptions) {
@@ -585,6 +615,62 @@ TEST(MeshCodec, OnePatchIsOneStream) {
   EXPECT_EQ(d->positions, one->reconstruction);
 }
 
+// One cluster takes the lifted Butterfly: its files decode to the encoder's reconstruction at
+// every budget, the whole stream within the quantisation floor (the base's error now spreads
+// through the synthesis, but the base is coded finely enough); lifted = false (--no-update)
+// gives the plain one.
+TEST(MeshCodec, OneClusterTakesTheLiftedButterfly) {
+  for (uint64_t budget : {uint64_t{0}, uint64_t{2500}, uint64_t{8000}}) {
+    auto e = encode_mesh(sample().hierarchy, sample().positions, one_cluster(budget));
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    EXPECT_TRUE(e->lifted) << budget;
+    EXPECT_EQ(e->streams.size(), 1u);
+    auto d = decode_mesh(bytes_of(e->file));
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    EXPECT_EQ(d->positions, e->reconstruction) << budget;
+    auto s = summarize_mesh_file(bytes_of(e->file));
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    EXPECT_TRUE(s->lifted);
+    if (budget > 0) {
+      EXPECT_LE(e->file.size(), budget);
+      continue;
+    }
+    const double tau = e->tangent_weight;
+    double sum = 0;
+    for (size_t v = 0; v < e->sr_positions.size(); ++v)
+      sum += squared_norm(d->positions[v] - e->sr_positions[v]);
+    EXPECT_LT(std::sqrt(sum / e->sr_positions.size()), e->step / tau);
+    EXPECT_GT(psnr(d->positions, e->sr_positions), 96.0 + 20 * std::log10(tau));
+  }
+  EncodeOptions plain = one_cluster(8000);
+  plain.lifted = false;
+  auto p = encode_mesh(sample().hierarchy, sample().positions, plain);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_FALSE(p->lifted);
+  auto d = decode_mesh(bytes_of(p->file));
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_EQ(d->positions, p->reconstruction);
+}
+
+// The update step needs a single stream: a mesh of two parts makes two patches even with one
+// cluster, and the encoder falls back to the plain Butterfly.
+TEST(MeshCodec, SeveralPartsKeepThePlainButterfly) {
+  TriMesh two = shapes::icosahedron();
+  const TriMesh other = shapes::icosahedron();
+  const uint32_t n = static_cast<uint32_t>(two.positions.size());
+  for (const Vec3d& p : other.positions) two.positions.push_back(p + Vec3d{3, 0, 0});
+  for (const Tri& t : other.triangles) two.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  SrMesh sr = testing::subdivide(two, 3, Predictor::kButterfly);
+  testing::add_noise(sr.positions, 0.01, 3);
+  auto e = encode_mesh(sr.hierarchy, sr.positions, one_cluster(4000));
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  EXPECT_GE(e->streams.size(), 2u);
+  EXPECT_FALSE(e->lifted);
+  auto d = decode_mesh(bytes_of(e->file));
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_EQ(d->positions, e->reconstruction);
+}
+
 TEST(MeshCodec, SummaryListsStreamsAndTruncationPoints) {
   EncodeOptions o;
   o.max_bytes = 12000;
@@ -610,14 +696,19 @@ TEST(MeshCodec, SummaryListsStreamsAndTruncationPoints) {
   }
 }
 
+std::string read_golden(const std::string& name) {
+  std::ifstream in(std::string(SRWAVE_TEST_DATA) + "/golden/" + name + ".srw", std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 // A golden file decodes forever to its stored positions.
 void expect_golden_decodes(const std::string& name) {
   const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
-  std::ifstream in(dir + name + ".srw", std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  ASSERT_FALSE(s.str().empty()) << name;
-  auto d = decode_mesh(bytes_of(s.str()), {}, name);
+  const std::string file = read_golden(name);
+  ASSERT_FALSE(file.empty()) << name;
+  auto d = decode_mesh(bytes_of(file), {}, name);
   ASSERT_TRUE(d.ok()) << d.error().message;
   std::ifstream expected(dir + name + "_decoded.txt");
   size_t n = 0;
@@ -650,33 +741,40 @@ TEST(MeshCodec, GoldenVersion5) {
   expect_golden_decodes("mesh_v5");
 }
 
-// Format version 6, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+// Format version 6 (the plain Butterfly only), written by srwave before version 7: a file with
+// a base normal refinement of 3 bits.
 TEST(MeshCodec, GoldenVersion6) {
-  const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
-  if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
-    SrMesh small = half_rough_sphere(3);
-    EncodeOptions o;
-    o.max_bytes = 3000;
-    o.segment.min_patch_faces = 4;
-    o.base_normal_bits = 3;  // the file holds a refinement whatever the choice would be
-    auto e = encode_mesh(small.hierarchy, small.positions, o);
-    ASSERT_TRUE(e.ok());
-    std::ofstream(dir + "mesh_v6.srw", std::ios::binary) << e->file;
-    std::ofstream out(dir + "mesh_v6_decoded.txt");
-    out.precision(17);
-    for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
-  }
   expect_golden_decodes("mesh_v6");
-  auto s = summarize_mesh_file(bytes_of([&] {
-    std::ifstream in(dir + "mesh_v6.srw", std::ios::binary);
-    std::stringstream b;
-    b << in.rdbuf();
-    return b.str();
-  }()));
+  auto s = summarize_mesh_file(bytes_of(read_golden("mesh_v6")));
   ASSERT_TRUE(s.ok()) << s.error().message;
   EXPECT_EQ(s->container_version, 6);
   EXPECT_EQ(s->tangent_weight, 0.125);
   EXPECT_EQ(s->base_normal_bits, 3);
+  EXPECT_FALSE(s->lifted);
+}
+
+// Format version 7, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+// One cluster, so the file takes the lifted Butterfly.
+TEST(MeshCodec, GoldenVersion7) {
+  const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
+  if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
+    SrMesh small = half_rough_sphere(3);
+    EncodeOptions o = one_cluster(3000);
+    o.base_normal_bits = 3;  // the file holds a refinement whatever the choice would be
+    auto e = encode_mesh(small.hierarchy, small.positions, o);
+    ASSERT_TRUE(e.ok());
+    ASSERT_TRUE(e->lifted);
+    std::ofstream(dir + "mesh_v7.srw", std::ios::binary) << e->file;
+    std::ofstream out(dir + "mesh_v7_decoded.txt");
+    out.precision(17);
+    for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  }
+  expect_golden_decodes("mesh_v7");
+  auto s = summarize_mesh_file(bytes_of(read_golden("mesh_v7")));
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ(s->container_version, 7);
+  EXPECT_EQ(s->base_normal_bits, 3);
+  EXPECT_TRUE(s->lifted);
 }
 
 }  // namespace

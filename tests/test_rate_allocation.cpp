@@ -171,7 +171,7 @@ CodecHeader refined_header() {
 TEST(CodecPayloads, Version2HeaderHasUnitTangentWeight) {
   const CodecHeader h = refined_header();
   std::vector<uint8_t> bytes = write_codec_header(h);
-  bytes.erase(bytes.begin() + 32, bytes.begin() + 41);  // the version-2 layout
+  bytes.erase(bytes.begin() + 32, bytes.begin() + 42);  // the version-2 layout
   auto back = read_codec_header(bytes, 2);
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->tangent_weight, 1.0f);
@@ -180,9 +180,16 @@ TEST(CodecPayloads, Version2HeaderHasUnitTangentWeight) {
 }
 
 // Version 6 adds the base mesh's normal refinement; values no encoder writes are errors.
+// The version-6 layout of a header: the current one without version 7's transform byte.
+std::vector<uint8_t> version6_header(const CodecHeader& h) {
+  std::vector<uint8_t> bytes = write_codec_header(h);
+  bytes.erase(bytes.begin() + 41);
+  return bytes;
+}
+
 TEST(CodecPayloads, Version6HeaderHasTheBaseRefinement) {
   CodecHeader h = refined_header();
-  const std::vector<uint8_t> bytes = write_codec_header(h);
+  const std::vector<uint8_t> bytes = version6_header(h);
   auto back = read_codec_header(bytes, 6);
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->base_normal_bits, 3);
@@ -194,10 +201,31 @@ TEST(CodecPayloads, Version6HeaderHasTheBaseRefinement) {
                             std::pair{3, std::numeric_limits<float>::quiet_NaN()}}) {
     h.base_normal_bits = bits;
     h.base_normal_step = step;
-    auto bad = read_codec_header(write_codec_header(h), 6);
+    auto bad = read_codec_header(version6_header(h), 6);
     ASSERT_FALSE(bad.ok()) << bits << " " << step;
     EXPECT_EQ(bad.error().code, ErrorCode::kCorrupt);
   }
+}
+
+// Version 7 adds the transform: plain (0) or lifted (1) Butterfly; other values are errors.
+TEST(CodecPayloads, Version7HeaderHasTheTransform) {
+  CodecHeader h = refined_header();
+  for (bool lifted : {false, true}) {
+    h.lifted = lifted;
+    const std::vector<uint8_t> bytes = write_codec_header(h);
+    auto back = read_codec_header(bytes, 7);
+    ASSERT_TRUE(back.ok()) << back.error().message;
+    EXPECT_EQ(back->lifted, lifted);
+    EXPECT_EQ(back->base_normal_bits, 3);
+    EXPECT_EQ(back->level_weights, h.level_weights);
+    EXPECT_FALSE(read_codec_header(bytes, 6).ok());  // one byte too many for version 6
+  }
+  EXPECT_FALSE(read_codec_header(version6_header(h), 6)->lifted);
+  std::vector<uint8_t> bytes = write_codec_header(h);
+  bytes[41] = 2;
+  auto bad = read_codec_header(bytes, 7);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().code, ErrorCode::kCorrupt);
 }
 
 TEST(CodecPayloads, SegmentationRoundTripAndEveryPrefix) {

@@ -54,17 +54,43 @@ std::vector<Case> round_trip_cases() {
 TEST(Lifting, SynthesisInvertsAnalysisForEveryPredictor) {
   for (const Case& c : round_trip_cases()) {
     for (Predictor p : {Predictor::kLazy, Predictor::kButterfly}) {
-      SrMesh sr = testing::subdivide(c.base, c.levels, Predictor::kLazy);
-      testing::add_noise(sr.positions, 0.05, 7);
-      const std::vector<Vec3d> original = sr.positions;
-      const Stencils s = build_stencils(sr.hierarchy, p);
-      analyze(sr.hierarchy, s, sr.positions);
-      EXPECT_GT(max_error(sr.positions, original), 1e-3) << c.name;  // really transformed
-      synthesize(sr.hierarchy, s, sr.positions);
-      const double diag = bounding_box(original).diagonal();
-      EXPECT_LE(max_error(sr.positions, original), 1e-9 * diag)
-          << c.name << " " << predictor_name(p);
+      for (bool update : {false, true}) {
+        SrMesh sr = testing::subdivide(c.base, c.levels, Predictor::kLazy);
+        testing::add_noise(sr.positions, 0.05, 7);
+        const std::vector<Vec3d> original = sr.positions;
+        const Stencils s = build_stencils(sr.hierarchy, p);
+        analyze(sr.hierarchy, s, sr.positions, {.update = update});
+        EXPECT_GT(max_error(sr.positions, original), 1e-3) << c.name;  // really transformed
+        synthesize(sr.hierarchy, s, sr.positions, {.update = update});
+        const double diag = bounding_box(original).diagonal();
+        EXPECT_LE(max_error(sr.positions, original), 1e-9 * diag)
+            << c.name << " " << predictor_name(p) << " update " << update;
+      }
     }
+  }
+}
+
+// What the update step is for: on a regular mesh (valence 6, every Butterfly row the 8-point
+// one) the coarse level keeps the mean of the fine one, sum(coarse) = sum(fine) / 4 for any
+// signal (each fine vertex carries a quarter of a coarse one's area). Without the update the
+// coarse level is a subsample and keeps no such sum.
+TEST(Lifting, UpdateStepKeepsTheMeanOnARegularMesh) {
+  SrMesh sr = testing::subdivide(shapes::torus(8, 6), 1, Predictor::kLazy);
+  testing::add_noise(sr.positions, 0.3, 11);
+  const SrHierarchy& h = sr.hierarchy;
+  const Stencils s = build_stencils(h, Predictor::kButterfly);
+  Vec3d fine{};
+  for (const Vec3d& p : sr.positions) fine += p;
+  for (bool update : {false, true}) {
+    std::vector<Vec3d> data = sr.positions;
+    analyze_level(h, s, 1, data, {.update = update});
+    Vec3d coarse{};
+    for (uint32_t v = 0; v < h.vertex_count[0]; ++v) coarse += data[v];
+    const double error = norm(4.0 * coarse - fine);
+    if (update)
+      EXPECT_LT(error, 1e-12 * norm(fine));
+    else
+      EXPECT_GT(error, 1e-3);
   }
 }
 

@@ -51,6 +51,7 @@ int run_srw_info(const std::string& path, bool json) {
         {"tangent_weight", s.tangent_weight},
         {"base_position_bits", s.base_position_bits},
         {"base_normal_bits", s.base_normal_bits},
+        {"transform", s.lifted ? "lifted butterfly" : "butterfly"},
         {"chunks",
          {{"header", s.header_bytes},
           {"base_mesh", s.base_bytes},
@@ -77,9 +78,9 @@ int run_srw_info(const std::string& path, bool json) {
       s.segmentation_bytes);
   fmt::print(
       "patches:      {} on level {} ({} clusters), border rule {}, step {:.4g}, tangent weight "
-      "{:.4g}\n",
+      "{:.4g}, {}\n",
       s.patch_count, s.segmentation_level, s.clusters, border_rule_name(s.border), s.step,
-      s.tangent_weight);
+      s.tangent_weight, s.lifted ? "lifted Butterfly" : "Butterfly");
   fmt::print("{:<12} {:>8} {:>8} {:>10} {:>14} {:>14}\n", "stream", "cluster", "entries", "bytes",
              "initial dist.", "final dist.");
   for (const StreamSummary& st : s.streams)

@@ -41,6 +41,9 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "(1: code them alike; smaller: the normal components first)")
       ->capture_default_str()
       ->check(CLI::Range(1.0 / 1024, 1.0));
+  sub->add_flag("--no-update", a->no_update,
+                "the plain Butterfly even with one cluster (by default one stream takes the "
+                "lifted Butterfly, whose update step averages each coarser level)");
   sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", a->base_vertices,
@@ -83,6 +86,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   o.base_position_bits = a.base_bits;
   o.base_normal_bits = a.base_normal_bits;
   o.tangent_weight = a.tangent_weight;
+  o.lifted = !a.no_update;
   o.threads = a.threads;
   o.reference_vertex_count = static_cast<uint32_t>(out.sr.original.vertex_count());
   return out;
@@ -124,6 +128,7 @@ nlohmann::json encoded_json(const EncodedMesh& e) {
           {"tangent_weight", e.tangent_weight},
           {"base_position_bits", e.base_position_bits},
           {"base_normal_bits", e.base_normal_bits},
+          {"transform", e.lifted ? "lifted butterfly" : "butterfly"},
           {"layers", e.layers},
           {"estimated_distortion", e.estimated_distortion},
           {"parts",

@@ -18,6 +18,7 @@ struct CodecArgs {
   int clusters = 2, segment_level = -1, threads = 0;
   int quantization_bits = EncodeOptions{}.quantization_bits;
   int base_bits = EncodeOptions{}.base_position_bits;
+  bool no_update = false;  // EncodeOptions::lifted = false
   int base_normal_bits = EncodeOptions{}.base_normal_bits;
   double tangent_weight = EncodeOptions{}.tangent_weight;
   int levels = 0;

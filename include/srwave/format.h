@@ -35,7 +35,7 @@ inline constexpr char kContainerMagic[4] = {'S', 'R', 'W', 'V'};
 // (current): the codec header adds the base mesh's normal refinement (u8 bits, at most
 // kMaxBaseNormalBits, and f32 step, after the tangent weight), and with bits > 0 the base mesh
 // chunk is u32 Draco length, Draco, the refinement.
-inline constexpr uint16_t kContainerVersion = 6;
+inline constexpr uint16_t kContainerVersion = 7;
 inline constexpr uint16_t kContainerOldestVersion = 1;
 // Version 2 header: magic, version, flags, chunk count, index bytes, CRC. Index entries: u8
 // type, varint part, varint stream + 2, varint length, u32 CRC (7 to 20 bytes).

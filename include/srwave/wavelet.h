@@ -72,7 +72,23 @@ Stencils build_stencils(const SrHierarchy& hierarchy, Predictor predictor);
 
 struct LiftingOptions {
   int threads = 0;  // 0: all cores (TBB); 1: sequential. Results are identical either way.
+  // The lifted (updated) Butterfly: after a level's prediction, each even vertex v gets
+  // kUpdateScale / k_v of the coefficient of each of its k_v edges (update_level).
+  bool update = false;
 };
+
+// The update step of the lifted Butterfly. Analysis, after level j's coefficients d are made:
+// x_a += (3/4) / k_a * d_m for each odd vertex m of level j on edge (a, b) (and likewise b),
+// k_a the number of level-j edges of a; synthesis subtracts the same before predicting. With
+// 3/4 the wavelets have a vanishing integral on a regular mesh (each fine scaling function has
+// a quarter of a coarse one's integral, shared by the edge's two ends: 1/8 = (3/4) / 6).
+// Based on: P. Schröder, W. Sweldens, "Spherical wavelets", SIGGRAPH 1995 (the lifted
+// Butterfly, s = I_fine / (2 I_coarse)); W. Sweldens, "The lifting scheme", 1995.
+inline constexpr double kUpdateScale = 0.75;
+// data[a] += sign * kUpdateScale / k_a * data[m] over the odd vertices m of `level` (which
+// hold their coefficients), sign +1 for analysis, -1 for synthesis. Sequential: even vertices
+// take sums from several rows, always in the same order.
+void update_level(const SrHierarchy& hierarchy, int level, std::span<Vec3d> data, double sign);
 
 // In place, positions -> [base positions | coefficients], levels J..1.
 void analyze(const SrHierarchy& hierarchy, const Stencils& stencils, std::span<Vec3d> data,
@@ -110,6 +126,10 @@ inline Vec3d from_local(const LocalFrame& f, const Vec3d& l) {
 std::vector<double> measure_butterfly_synthesis_gains(int later_levels);
 // The same from a table (extrapolated by 4 per level past it): what the encoder uses.
 double butterfly_synthesis_gain(int later_levels);
+// The same for the lifted Butterfly (update_level): the unit coefficient's own synthesis
+// spreads it onto its edge's ends first, so result[0] < 1.
+std::vector<double> measure_lifted_synthesis_gains(int later_levels);
+double lifted_synthesis_gain(int later_levels);
 
 // Per-level statistics of the coefficients in `data` (after analysis).
 struct LevelStatistics {

@@ -61,7 +61,8 @@ int balanced_normal_bits(double tangent_weight) {
 
 BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d> positions,
                                     std::span<const RdCurve> curves, const Allocation& a,
-                                    const EncodedBase& current, double tangent_weight,
+                                    int64_t coefficient_room, const EncodedBase& current,
+                                    double tangent_weight, bool lifted,
                                     std::span<const int> position_bits,
                                     std::span<const int> normal_bits,
                                     std::vector<uint8_t>* chosen_bytes) {
@@ -74,7 +75,12 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   bool everything = true;
   for (uint32_t s = 0; s < curves.size(); ++s)
     everything = everything && a.stream_bytes(curves, s) >= curves[s].bytes.back();
-  const double gain = everything ? 1.0 : 2 * butterfly_synthesis_gain(h.levels());
+  // With the lifted transform the base error spreads even when everything is coded (the
+  // details cannot absorb it: the analysis starts from the input, not from the coded base).
+  const double spread_gain = 2 * butterfly_synthesis_gain(h.levels());
+  const double kept_gain = lifted ? butterfly_synthesis_gain(h.levels()) : 1.0;
+  const double gain = everything ? kept_gain : spread_gain;
+  const bool budgeted = coefficient_room != kNoCoefficientBudget;
   const double slope = a.taken.empty() ? INFINITY : a.taken.back().slope;
   const double tau2 = tangent_weight * tangent_weight;
 
@@ -99,6 +105,11 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
     double error = 0;    // weighted squared error on the base vertices
     uint64_t extra = 0;  // refinement bytes (with the Draco length)
     double cost = INFINITY;
+    uint64_t overflow = 0;  // bytes past the budget (its fixed part alone is too large)
+    // The better of two evaluated candidates: the one that fits, then the lower cost.
+    bool better_than(const Candidate& o) const {
+      return overflow != o.overflow ? overflow < o.overflow : cost < o.cost;
+    }
   };
   std::vector<Candidate> candidates;
   for (size_t i = 0; i < position_bits.size(); ++i) {
@@ -136,8 +147,24 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   double best_cost = INFINITY;
   auto evaluate = [&](Candidate& c) {
     const uint64_t bytes = uint64_t(draco_size[c.bits_index]) + c.extra;
-    // No segment fits the budget: only the fixed part's size matters.
-    c.cost = std::isfinite(slope) ? gain * c.error + slope * double(bytes) : double(bytes);
+    if (budgeted) {
+      // The coefficients get the bytes this base leaves; their distortion is read off the
+      // curves of the current coding (which another base changes little).
+      const int64_t room = coefficient_room + int64_t(current.bytes.size()) - int64_t(bytes);
+      if (room < 0) {
+        c.overflow = uint64_t(-room);
+        c.cost = double(c.overflow);
+        return;
+      }
+      const Allocation left = allocate(curves, uint64_t(room));
+      bool all = true;
+      for (uint32_t s = 0; s < curves.size(); ++s)
+        all = all && left.stream_bytes(curves, s) >= curves[s].bytes.back();
+      c.cost = (all ? kept_gain : spread_gain) * c.error + left.distortion;
+    } else {
+      // No segment fits the budget: only the fixed part's size matters.
+      c.cost = std::isfinite(slope) ? gain * c.error + slope * double(bytes) : double(bytes);
+    }
     best_cost = std::min(best_cost, c.cost);
   };
   for (size_t i = 0; i < position_bits.size(); ++i)
@@ -146,7 +173,10 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
     if (draco_size[c.bits_index] >= 0) evaluate(c);
   for (size_t n = candidates.size(); n-- > 0;) {  // finest grid (least error) first
     Candidate& c = candidates[n];
-    if (std::isfinite(c.cost) || (weighted && gain * c.error > best_cost)) continue;
+    // The error term alone (its gain at least 1 with a budget) already costs more.
+    if (std::isfinite(c.cost) ||
+        ((budgeted || weighted) && (budgeted ? 1.0 : gain) * c.error > best_cost))
+      continue;
     if (draco_size[c.bits_index] < 0) {
       auto bytes = draco_encode(base, {.position_bits = c.precision.position_bits});
       if (!bytes) continue;
@@ -158,16 +188,23 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   BasePrecision best{current.position_bits, current.normal_bits};
   double chosen = INFINITY, current_cost = INFINITY, current_error = 0;
   const Candidate* pick = nullptr;
+  const Candidate* now = nullptr;
   for (const Candidate& c : candidates) {
+    if (!std::isfinite(c.cost)) continue;
     if (c.precision.position_bits == current.position_bits &&
         c.precision.normal_bits == current.normal_bits)
-      current_cost = c.cost, current_error = gain * c.error;
-    if (c.cost < chosen) chosen = c.cost, pick = &c;
+      now = &c, current_cost = c.cost, current_error = gain * c.error;
+    if (!pick || c.better_than(*pick)) pick = &c;
   }
+  if (pick) chosen = pick->cost;
   // Another precision costs another coding of every coefficient: worth it only when it lowers
-  // the Lagrangian cost (distortion at equal rate, to first order) by kSwitchDb of the file's.
+  // the distortion (with a budget: the one predicted; else the Lagrangian cost, distortion at
+  // equal rate to first order) by kSwitchDb of the file's.
   const double switch_share = 1 - std::pow(10.0, -kSwitchDb / 10);
-  if (std::isfinite(current_cost) && std::isfinite(slope) &&
+  if (budgeted && now && now->overflow == pick->overflow &&
+      current_cost - chosen <= switch_share * current_cost)
+    return best;
+  if (!budgeted && std::isfinite(current_cost) && std::isfinite(slope) &&
       current_cost - chosen <= switch_share * (a.distortion + current_error))
     return best;
   if (pick) {

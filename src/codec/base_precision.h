@@ -13,6 +13,9 @@
 
 namespace srwave::codec {
 
+// choose_base_precision without a budget (the whole stream).
+inline constexpr int64_t kNoCoefficientBudget = INT64_MAX;
+
 inline constexpr int kBasePositionBitsCandidates[] = {8, 9, 10, 11, 12, 14, 16};
 
 // The normal refinement bits that balance the tangent weight τ: the tangential error counts τ^2,
@@ -24,9 +27,15 @@ struct BasePrecision {
   int normal_bits = 0;    // the refinement's (0: none)
 };
 
-// The candidate (Draco bits, refinement bits) with the least gain * (weighted squared error of
-// the base vertices) + slope * (chunk bytes), where the slope (distortion per byte) and the gain
-// come from the allocation `a` of the streams' `curves` at the file's budget. The error is
+// The candidate (Draco bits, refinement bits) with the least predicted distortion: gain *
+// (weighted squared error of the base vertices) + the distortion of the coefficients' best
+// allocation in the bytes the candidate leaves (`coefficient_room`: the budget minus the fixed
+// part with the current base; the `curves` of the current coding stand for every candidate's).
+// The gain is that of the base's spread through the synthesis: 2 G_J where details are cut
+// (they would absorb it, and the coded coarse details spend bytes on it), else 1, or G_J with
+// the `lifted` transform (whose details never absorb it). Without a budget
+// (kNoCoefficientBudget) the least gain * error + slope * (chunk bytes), where the slope
+// (distortion per byte) and the gain come from the allocation `a`. The error is
 // weighted as the coefficients' is: its normal part by 1, its tangential part by
 // tangent_weight^2 (the normals of the input base). Candidates: `position_bits` (empty: all of
 // kBasePositionBitsCandidates) times `normal_bits`. `h` and `positions` are the caller's SR
@@ -37,7 +46,8 @@ struct BasePrecision {
 // (else it is left empty).
 BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d> positions,
                                     std::span<const RdCurve> curves, const Allocation& a,
-                                    const EncodedBase& current, double tangent_weight,
+                                    int64_t coefficient_room, const EncodedBase& current,
+                                    double tangent_weight, bool lifted,
                                     std::span<const int> position_bits,
                                     std::span<const int> normal_bits,
                                     std::vector<uint8_t>* chosen_bytes = nullptr);

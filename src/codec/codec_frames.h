@@ -180,7 +180,8 @@ struct AllDetails {
 // a level without details are skipped, except at the anchor level, whose frames are kept. The
 // decoder of a low-rate file, where most fine details are zero, synthesises mostly predictions.
 // Such a detail is +0: a position can differ from the full computation only in the sign of a
-// zero.
+// zero. With lifting.update (the lifted Butterfly) each level's details are set first, then the
+// level is synthesised (update undone, prediction added).
 template <class Detail, class Nonzero = AllDetails>
 void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFrames& frames,
                         std::span<Vec3d> data, Detail&& detail, const LiftingOptions& lifting,
@@ -222,12 +223,22 @@ void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFra
         else
           keep_zero(i);
       }
+      if (lifting.update) {  // the level's details first: they update its even vertices
+        for (uint32_t r = begin; r < end; ++r) {
+          const double* v = d + 3 * (r - begin);
+          x[first + r] = Vec3d{v[0], v[1], v[2]};
+        }
+        return;
+      }
       auto row = [&](uint32_t r, const Vec3d& p) {
         const double* v = d + 3 * (r - begin);
         x[first + r] = Vec3d{v[0], v[1], v[2]} + p;
       };
       srwave::detail::predict_rows(h, stencils, j, x, begin, end, row);
     });
+    // The frames above came from the updated coarser level, as the analysis left it; the
+    // synthesis now undoes the update and predicts (the details are in place).
+    if (lifting.update) synthesize_level(h, stencils, j, data, lifting);
   }
 }
 

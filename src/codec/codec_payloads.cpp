@@ -45,15 +45,16 @@ std::vector<uint8_t> write_codec_header(const CodecHeader& h) {
   put<float>(out, h.tangent_weight);
   put<uint8_t>(out, static_cast<uint8_t>(h.base_normal_bits));
   put<float>(out, h.base_normal_step);
+  put<uint8_t>(out, h.lifted ? 1 : 0);
   for (float w : h.level_weights) put<float>(out, w);
   return to_bytes(out);
 }
 
 Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes, uint16_t container_version) {
   // Version 3 adds the tangent weight after the fixed fields, version 6 the base mesh's normal
-  // refinement (u8 bits, f32 step) after it.
-  const size_t fixed =
-      kHeaderFixedBytes + (container_version >= 3 ? 4 : 0) + (container_version >= 6 ? 5 : 0);
+  // refinement (u8 bits, f32 step) after it, version 7 the transform (u8: 1 lifted) after that.
+  const size_t fixed = kHeaderFixedBytes + (container_version >= 3 ? 4 : 0) +
+                       (container_version >= 6 ? 5 : 0) + (container_version >= 7 ? 1 : 0);
   if (bytes.size() < fixed) return corrupt("codec header too short");
   const uint8_t* p = bytes.data();
   CodecHeader h;
@@ -91,6 +92,11 @@ Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes, uint16_t c
         (h.base_normal_bits > 0 && !(std::isfinite(h.base_normal_step) && h.base_normal_step > 0)))
       return corrupt(fmt::format("codec header: base normal refinement of {} bits, step {}",
                                  h.base_normal_bits, h.base_normal_step));
+  }
+  if (container_version >= 7) {
+    const uint8_t transform = p[kHeaderFixedBytes + 9];
+    if (transform > 1) return corrupt(fmt::format("codec header: unknown transform {}", transform));
+    h.lifted = transform == 1;
   }
   for (int j = 0; j < h.levels; ++j) {
     const float w = get<float>(p + fixed + 4 * j);

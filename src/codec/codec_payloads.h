@@ -31,8 +31,11 @@ struct CodecHeader {
   // and its step (> 0 when k > 0), base_mesh_coder.h.
   int base_normal_bits = 0;
   float base_normal_step = 0;
+  // The lifted Butterfly (update_level, wavelet.h) instead of the plain one (container version
+  // 7; none before). Only in files of a single stream.
+  bool lifted = false;
 };
-// Writes the current container version's header; reads that of `container_version` (2 to 6).
+// Writes the current container version's header; reads that of `container_version` (2 to 7).
 std::vector<uint8_t> write_codec_header(const CodecHeader& header);
 Result<CodecHeader> read_codec_header(std::span<const uint8_t> bytes, uint16_t container_version);
 

@@ -131,6 +131,12 @@ Result<Parsed> parse(const FileLayout& layout, uint64_t max_faces, const std::st
   Parsed p;
   p.model = std::move(model.value());
   p.streams = stream_layouts(p.model.base.hierarchy, p.model.transform);
+  // The update step mixes the details of all streams into their even vertices: an encoder uses
+  // it only when there is one stream (patch-independent decoding stays exact).
+  if (p.model.header.lifted && p.streams.size() > 1)
+    return make_error(
+        ErrorCode::kCorrupt,
+        fmt::format("{}: lifted transform with {} streams (at most one)", name, p.streams.size()));
   for (size_t s = 0; s < p.streams.size(); ++s) p.slot[p.streams[s].id] = s;
   p.version = layout.view.version;
   return p;
@@ -192,8 +198,9 @@ Result<DecodedPositions> decode_parts(const Parsed& p, const FileLayout& layout,
                                           p.model.header.level_weights.end());
   const std::vector<Vec3d> weights =
       component_weights(level_weights, p.model.header.tangent_weight);
-  out.positions = reconstruct_positions(h, transform, *stencils, p.model.base.base_positions,
-                                        local.span(), weights, {.threads = o.threads});
+  out.positions =
+      reconstruct_positions(h, transform, *stencils, p.model.base.base_positions, local.span(),
+                            weights, {.threads = o.threads, .update = p.model.header.lifted});
   out.seconds.synthesis = seconds_since(t);
 
   for (size_t s = 0; s < streams.size(); ++s) {
@@ -370,6 +377,7 @@ Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file, const std
   s.tangent_weight = model->header.tangent_weight;
   s.base_position_bits = model->header.base_position_bits;
   s.base_normal_bits = model->header.base_normal_bits;
+  s.lifted = model->header.lifted;
   s.header_bytes = layout->header->length;
   s.base_bytes = layout->base->length;
   s.segmentation_bytes = layout->segmentation->length;

@@ -122,9 +122,17 @@ class Encoder {
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out, bool reconstruct = true);
   std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
 
+  // The positions the base is coded from: the input's, or with the lifted transform the
+  // input's with its base vertices at their coarse values (the analysis' level 0).
+  std::span<const Vec3d> base_source();
+
   const SrHierarchy& input_h_;
   std::span<const Vec3d> input_positions_;
   const EncodeOptions& o_;
+  // The lifted transform: wanted with one cluster (one stream, unless the mesh has several
+  // parts), dropped when the segmentation makes more streams.
+  bool lifted_ = o_.lifted && o_.segment.clusters == 1;
+  std::vector<Vec3d> lifted_input_;  // base_source() of the lifted transform, made once
 
   EncodedBase base_;
   std::vector<uint8_t> chosen_base_bytes_;  // Draco's coding at the chosen bits, if made there
@@ -156,7 +164,7 @@ class Encoder {
 Status Encoder::prepare_base(BasePrecision precision) {
   auto t = Clock::now();
   auto base =
-      encode_base_mesh(input_h_, input_positions_, precision.position_bits, precision.normal_bits,
+      encode_base_mesh(input_h_, base_source(), precision.position_bits, precision.normal_bits,
                        target_.empty() ? nullptr : &base_, std::move(chosen_base_bytes_));
   chosen_base_bytes_.clear();
   if (!base) return base.error();
@@ -174,6 +182,19 @@ Status Encoder::prepare_base(BasePrecision precision) {
   }
   seconds_.base += seconds_since(t);
   return Ok{};
+}
+
+std::span<const Vec3d> Encoder::base_source() {
+  if (!lifted_) return input_positions_;
+  if (lifted_input_.empty()) {
+    const SrHierarchy& h = input_h_;
+    std::vector<Vec3d> coarse(input_positions_.begin(), input_positions_.end());
+    analyze(h, build_stencils(h, Predictor::kButterfly), coarse,
+            {.threads = o_.threads, .update = true});
+    lifted_input_.assign(input_positions_.begin(), input_positions_.end());
+    std::copy(coarse.begin(), coarse.begin() + h.vertex_count[0], lifted_input_.begin());
+  }
+  return lifted_input_;
 }
 
 Status Encoder::prepare_patches() {
@@ -238,11 +259,17 @@ void Encoder::prepare_coefficients() {
   const auto t = Clock::now();
   srwave::detail::renew_fresh(detail_, target_.size());
   detail_.assign(target_.begin(), target_.end());
-  std::copy(base_.base_positions.begin(), base_.base_positions.end(), detail_.begin());
-  analyze(h, transform_.stencils, detail_, {.threads = o_.threads});
+  // With the update step every level's even vertices are averages: the base error cannot stay
+  // on the base vertices, and the analysis starts from the input as it is.
+  if (!lifted_)
+    std::copy(base_.base_positions.begin(), base_.base_positions.end(), detail_.begin());
+  analyze(h, transform_.stencils, detail_, {.threads = o_.threads, .update = lifted_});
   weights_.clear();
-  for (int j = 1; j <= levels; ++j)
-    weights_.push_back(static_cast<float>(std::sqrt(butterfly_synthesis_gain(levels - j))));
+  for (int j = 1; j <= levels; ++j) {
+    const double gain =
+        lifted_ ? lifted_synthesis_gain(levels - j) : butterfly_synthesis_gain(levels - j);
+    weights_.push_back(static_cast<float>(std::sqrt(gain)));
+  }
   component_weights_ = component_weights(weights_, tangent_weight_);
   step_ = diagonal_ / std::ldexp(1.0, o_.quantization_bits);
   closed_loop();
@@ -279,7 +306,7 @@ void Encoder::closed_loop() {
         }
         return from_local(f, {deq.x * inverse.x, deq.y * inverse.y, deq.z * inverse.z});
       },
-      {.threads = o_.threads});
+      {.threads = o_.threads, .update = lifted_});
   closed_loop_positions_ = true;
 }
 
@@ -399,7 +426,7 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
   closed_loop_positions_ = false;
   return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
                                base_.base_positions, local, component_weights_,
-                               {.threads = o_.threads}, std::move(positions_));
+                               {.threads = o_.threads, .update = lifted_}, std::move(positions_));
 }
 
 uint64_t Encoder::fixed_bytes() const {
@@ -521,8 +548,10 @@ BasePrecision Encoder::choose_base(uint64_t budget, bool* weighed) {
   }
   const Allocation a = allocate(curves, coefficients);
   *weighed = !a.taken.empty();
-  return choose_base_precision(input_h_, input_positions_, curves, a, base_, tangent_weight_,
-                               position_bits, normal_bits, &chosen_base_bytes_);
+  const int64_t room =
+      budget == UINT64_MAX ? kNoCoefficientBudget : int64_t(budget) - int64_t(fixed);
+  return choose_base_precision(input_h_, base_source(), curves, a, room, base_, tangent_weight_,
+                               lifted_, position_bits, normal_bits, &chosen_base_bytes_);
 }
 
 void Encoder::write_fixed_chunks() {
@@ -542,6 +571,7 @@ void Encoder::write_fixed_chunks() {
       o_.reference_vertex_count ? o_.reference_vertex_count : h.total_vertex_count();
   for (double w : weights_) header.level_weights.push_back(static_cast<float>(w));
   header.tangent_weight = static_cast<float>(tangent_weight_);
+  header.lifted = lifted_;
   header_ = write_codec_header(header);
   segmentation_bytes_ = write_segmentation({segmentation_.patch_count(), segmentation_.clusters,
                                             segmentation_.patch_cluster, segmentation_.face_patch},
@@ -551,7 +581,14 @@ void Encoder::write_fixed_chunks() {
 // Everything that depends on the quantised base: coefficients, streams, fixed chunks.
 Status Encoder::encode_coefficient_streams(BasePrecision precision, uint64_t max_bytes) {
   SRWAVE_TRY(prepare_base(precision));
-  if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
+  if (layouts_.empty()) {
+    SRWAVE_TRY(prepare_patches());
+    if (lifted_ && layouts_.size() != 1) {  // several parts: the plain transform, base again
+      lifted_ = false;
+      SRWAVE_TRY(prepare_base(precision));
+      if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
+    }
+  }
   prepare_coefficients();
   write_fixed_chunks();
   SRWAVE_TRY(entropy_code(max_bytes));
@@ -634,6 +671,7 @@ Result<EncodedMesh> Encoder::run() {
   out.tangent_weight = tangent_weight_;
   out.base_position_bits = base_.position_bits;
   out.base_normal_bits = base_.normal_bits;
+  out.lifted = lifted_;
   seconds_.total = seconds_since(start);
   out.seconds = seconds_;
   return out;

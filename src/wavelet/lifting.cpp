@@ -25,17 +25,37 @@ void lift_level(const SrHierarchy& h, const Stencils& s, int level, std::span<Ve
 void analyze_level(const SrHierarchy& h, const Stencils& s, int level, std::span<Vec3d> data,
                    const LiftingOptions& options) {
   lift_level<true>(h, s, level, data, options);
+  if (options.update) update_level(h, level, data, 1.0);
+}
+
+void update_level(const SrHierarchy& h, int level, std::span<Vec3d> data, double sign) {
+  const uint32_t first = h.first_odd(level), n = h.odd_count(level);
+  const std::array<uint32_t, 2>* parent = h.parent_edge.data() + (first - h.vertex_count[0]);
+  std::vector<double> share(h.vertex_count[level - 1], 0.0);  // edges, then the share
+  for (uint32_t i = 0; i < n; ++i) {
+    share[parent[i][0]] += 1;
+    share[parent[i][1]] += 1;
+  }
+  for (double& k : share)
+    if (k > 0) k = sign * kUpdateScale / k;
+  Vec3d* const x = data.data();
+  for (uint32_t i = 0; i < n; ++i) {
+    const Vec3d& d = x[first + i];
+    if (d.x == 0 && d.y == 0 && d.z == 0) continue;  // most of a low-rate decode
+    x[parent[i][0]] += share[parent[i][0]] * d;
+    x[parent[i][1]] += share[parent[i][1]] * d;
+  }
 }
 
 void synthesize_level(const SrHierarchy& h, const Stencils& s, int level, std::span<Vec3d> data,
                       const LiftingOptions& options) {
+  if (options.update) update_level(h, level, data, -1.0);
   lift_level<false>(h, s, level, data, options);
 }
 
 void analyze(const SrHierarchy& h, const Stencils& s, std::span<Vec3d> data,
              const LiftingOptions& options) {
-  // Finest to coarsest. Without an update step the order does not change the result, but a
-  // lifted (updated) transform will need it.
+  // Finest to coarsest: with the update step each level analyses the updated coarser one.
   for (int j = h.levels(); j >= 1; --j) analyze_level(h, s, j, data, options);
 }
 

@@ -5,6 +5,7 @@
 // orthogonal, so an error e on a coefficient of level j becomes an error of energy G e^2 in the
 // finest mesh, G growing with the number of synthesis steps that follow. The codec weights each
 // level by sqrt(G) so that squared errors of all levels are comparable.
+#include <algorithm>
 #include <vector>
 
 #include "srwave/shapes.h"
@@ -29,27 +30,52 @@ double butterfly_synthesis_gain(int later_levels) {
   return g;
 }
 
-std::vector<double> measure_butterfly_synthesis_gains(int later_levels) {
-  // A torus of 4 x 4 quads: every vertex has valence 6, so only the regular 8-point rule is
-  // used. The impulse sits on an odd vertex of level 2, whose support after all later levels
-  // stays far smaller than the torus.
+namespace {
+// measure_lifted_synthesis_gains(6), rounded to 10 digits (tests check it).
+constexpr double kLiftedGain[] = {0.8432617188, 2.007102966, 7.540017724, 30.01220084,
+                                  120.0077758,  480.0202491, 1920.078197};
+constexpr int kLiftedGainTableSize = sizeof(kLiftedGain) / sizeof(kLiftedGain[0]);
+
+// The energy in the finest mesh of a unit coefficient on an odd vertex of level 2 of a regular
+// torus, after its own level's synthesis and `later_levels` more: the impulse's support stays
+// far smaller than the torus.
+std::vector<double> measure_gains(int later_levels, bool update) {
   constexpr int kImpulseLevel = 2;
-  std::vector<double> gains{1.0};
-  if (later_levels <= 0) return gains;
+  std::vector<double> gains;
   const TriMesh torus = shapes::torus(4, 4);
   auto h = build_hierarchy(torus.triangles, static_cast<uint32_t>(torus.vertex_count()),
-                           kImpulseLevel + later_levels, "torus");
-  if (!h) return gains;
+                           kImpulseLevel + std::max(later_levels, 0), "torus");
+  if (!h) return {1.0};
   const Stencils stencils = build_stencils(*h, Predictor::kButterfly);
   std::vector<Vec3d> data(h->total_vertex_count(), Vec3d{0, 0, 0});
   data[h->first_odd(kImpulseLevel) + h->odd_count(kImpulseLevel) / 2].x = 1.0;
-  for (int j = kImpulseLevel + 1; j <= h->levels(); ++j) {
-    synthesize_level(*h, stencils, j, data, {.threads = 1});
+  // Without the update the impulse's own level keeps it as it is: energy 1.
+  const int first_step = update ? kImpulseLevel : kImpulseLevel + 1;
+  if (!update) gains.push_back(1.0);
+  for (int j = first_step; j <= h->levels(); ++j) {
+    synthesize_level(*h, stencils, j, data, {.threads = 1, .update = update});
     double energy = 0;
     for (uint32_t v = 0; v < h->vertex_count[j]; ++v) energy += data[v].x * data[v].x;
     gains.push_back(energy);
   }
   return gains;
+}
+}  // namespace
+
+double lifted_synthesis_gain(int later_levels) {
+  if (later_levels < 0) later_levels = 0;
+  if (later_levels < kLiftedGainTableSize) return kLiftedGain[later_levels];
+  double g = kLiftedGain[kLiftedGainTableSize - 1];
+  for (int l = kLiftedGainTableSize; l <= later_levels; ++l) g *= 4.0;
+  return g;
+}
+
+std::vector<double> measure_lifted_synthesis_gains(int later_levels) {
+  return measure_gains(later_levels, true);
+}
+
+std::vector<double> measure_butterfly_synthesis_gains(int later_levels) {
+  return measure_gains(later_levels, false);
 }
 
 }  // namespace srwave
