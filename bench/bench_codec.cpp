@@ -163,18 +163,21 @@ struct MeshFixture {
   double bpv = 0, psnr = 0;
 };
 
-// The file of the default options, or (unit_tangent_weight) with the tangential components
-// weighted like the normal ones, as before container version 3.
-const MeshFixture& mesh_fixture(bool unit_tangent_weight = false) {
-  static std::map<bool, MeshFixture> fixtures;
-  auto it = fixtures.find(unit_tangent_weight);
+// The file of the default options, or with the tangential components weighted like the
+// normal ones (as before container version 3), or of one cluster (one stream: the lifted
+// Butterfly, container version 7).
+enum class FileKind { kDefault, kUnitTangentWeight, kOneCluster };
+const MeshFixture& mesh_fixture(FileKind kind = FileKind::kDefault) {
+  static std::map<FileKind, MeshFixture> fixtures;
+  auto it = fixtures.find(kind);
   if (it != fixtures.end()) return it->second;
   const MeshFixture f = [&] {
     const bench::BenchMesh& mesh = sr_mesh();
     MeshFixture x;
     x.sr_vertices = mesh.hierarchy.total_vertex_count();
     EncodeOptions o = mesh_encode_options();
-    if (unit_tangent_weight) o.tangent_weight = 1;
+    if (kind == FileKind::kUnitTangentWeight) o.tangent_weight = 1;
+    if (kind == FileKind::kOneCluster) o.segment.clusters = 1;
     auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
     if (!e) {
       std::fprintf(stderr, "encode_mesh: %s\n", e.error().message.c_str());
@@ -185,7 +188,7 @@ const MeshFixture& mesh_fixture(bool unit_tangent_weight = false) {
     x.psnr = psnr(e->reconstruction, e->sr_positions);
     return x;
   }();
-  return fixtures.emplace(unit_tangent_weight, f).first->second;
+  return fixtures.emplace(kind, f).first->second;
 }
 
 void set_mesh_counters(benchmark::State& state, const MeshFixture& f) {
@@ -296,22 +299,28 @@ void time_decodes(benchmark::State& state, const std::string& file, uint64_t sr_
       benchmark::Counter(1e3 * (entropy + synthesis), per_decode);
 }
 
-void decode_mesh_benchmark(benchmark::State& state, bool unit_tangent_weight) {
-  const MeshFixture& f = mesh_fixture(unit_tangent_weight);
+void decode_mesh_benchmark(benchmark::State& state, FileKind kind) {
+  const MeshFixture& f = mesh_fixture(kind);
   time_decodes(state, f.file, f.sr_vertices);
   state.counters["bpv"] = f.bpv;
   state.counters["psnr"] = f.psnr;
 }
 void BM_DecodeMesh(benchmark::State& state) {
-  decode_mesh_benchmark(state, false);
+  decode_mesh_benchmark(state, FileKind::kDefault);
 }
 BENCHMARK(BM_DecodeMesh)->Unit(benchmark::kMillisecond);
 // The same budget coded with --tangent-weight 1: what the default's tangent weight costs the
 // decoder on this mesh, whose displacement is along z (tangential on most of it).
 void BM_DecodeMeshUnitTangentWeight(benchmark::State& state) {
-  decode_mesh_benchmark(state, true);
+  decode_mesh_benchmark(state, FileKind::kUnitTangentWeight);
 }
 BENCHMARK(BM_DecodeMeshUnitTangentWeight)->Unit(benchmark::kMillisecond);
+// The same budget with one cluster: one stream and the lifted Butterfly, whose synthesis adds
+// the update step (a pass over each level's odd vertices) to the plain one's.
+void BM_DecodeMeshLifted(benchmark::State& state) {
+  decode_mesh_benchmark(state, FileKind::kOneCluster);
+}
+BENCHMARK(BM_DecodeMeshLifted)->Unit(benchmark::kMillisecond);
 
 // A streaming client's refinement: a ProgressiveDecoder opened once (untimed) decodes the whole
 // file per iteration, so the parse of the model is not repeated.

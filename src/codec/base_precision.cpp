@@ -145,6 +145,7 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   std::vector<std::vector<uint8_t>> draco(position_bits.size());
   std::vector<int64_t> draco_size(position_bits.size(), -1);
   double best_cost = INFINITY;
+  const std::vector<Segment> segments = budgeted ? sorted_segments(curves) : std::vector<Segment>{};
   auto evaluate = [&](Candidate& c) {
     const uint64_t bytes = uint64_t(draco_size[c.bits_index]) + c.extra;
     if (budgeted) {
@@ -156,7 +157,7 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
         c.cost = double(c.overflow);
         return;
       }
-      const Allocation left = allocate(curves, uint64_t(room));
+      const Allocation left = allocate(curves, segments, uint64_t(room));
       bool all = true;
       for (uint32_t s = 0; s < curves.size(); ++s)
         all = all && left.stream_bytes(curves, s) >= curves[s].bytes.back();
@@ -173,10 +174,9 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
     if (draco_size[c.bits_index] >= 0) evaluate(c);
   for (size_t n = candidates.size(); n-- > 0;) {  // finest grid (least error) first
     Candidate& c = candidates[n];
-    // The error term alone (its gain at least 1 with a budget) already costs more.
-    if (std::isfinite(c.cost) ||
-        ((budgeted || weighted) && (budgeted ? 1.0 : gain) * c.error > best_cost))
-      continue;
+    // The error term alone (its gain at least kept_gain with a budget) already costs more.
+    const double bound = (budgeted ? kept_gain : gain) * c.error;
+    if (std::isfinite(c.cost) || ((budgeted || weighted) && bound > best_cost)) continue;
     if (draco_size[c.bits_index] < 0) {
       auto bytes = draco_encode(base, {.position_bits = c.precision.position_bits});
       if (!bytes) continue;

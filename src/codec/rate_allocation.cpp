@@ -29,7 +29,7 @@ std::vector<uint32_t> lower_hull(const RdCurve& c) {
   return hull;
 }
 
-Allocation allocate(std::span<const RdCurve> curves, uint64_t budget, uint64_t min_partial) {
+std::vector<Segment> sorted_segments(std::span<const RdCurve> curves) {
   std::vector<Segment> segments;
   for (uint32_t s = 0; s < curves.size(); ++s) {
     const RdCurve& c = curves[s];
@@ -43,6 +43,15 @@ Allocation allocate(std::span<const RdCurve> curves, uint64_t budget, uint64_t m
   // Slopes decrease along each hull, so a stable sort keeps every stream's segments in order.
   std::stable_sort(segments.begin(), segments.end(),
                    [](const Segment& a, const Segment& b) { return a.slope > b.slope; });
+  return segments;
+}
+
+Allocation allocate(std::span<const RdCurve> curves, uint64_t budget, uint64_t min_partial) {
+  return allocate(curves, sorted_segments(curves), budget, min_partial);
+}
+
+Allocation allocate(std::span<const RdCurve> curves, std::span<const Segment> segments,
+                    uint64_t budget, uint64_t min_partial) {
   Allocation out;
   out.cut.assign(curves.size(), 0);
   const Segment* first_rejected = nullptr;

@@ -54,6 +54,11 @@ struct Allocation {
 // The best cuts within `budget` bytes (UINT64_MAX: everything); leftover bytes of at least
 // `min_partial` go to a partial segment.
 Allocation allocate(std::span<const RdCurve> curves, uint64_t budget, uint64_t min_partial = 16);
+// The hull segments of all streams, steepest first, and the allocation over them: for many
+// budgets on the same curves (the base precision choice).
+std::vector<Segment> sorted_segments(std::span<const RdCurve> curves);
+Allocation allocate(std::span<const RdCurve> curves, std::span<const Segment> segments,
+                    uint64_t budget, uint64_t min_partial = 16);
 
 // Splits the taken segments into at most `layers` quality layers by slope (geometric thresholds
 // between the steepest and the flattest; the partial segment joins the last layer). Returns per
