@@ -7,6 +7,7 @@
 
 #include "codec/base_mesh_coder.h"
 #include "sr_test_util.h"
+#include "srwave/mesh_codec.h"
 #include "srwave/shapes.h"
 
 namespace srwave::codec {
@@ -69,6 +70,54 @@ TEST(BaseMesh, NormalRefinementRoundTripsAndRefinesTheNormalOnly) {
   EXPECT_LT(refined->bytes.size(), finer->bytes.size());
   EXPECT_LT(refined->bytes.size() - draco->bytes.size(),
             (finer->bytes.size() - draco->bytes.size()) / 2);
+}
+
+// Distinct base vertices at one position (two parts touching at a point; remeshing a mesh with
+// holes can make such bases): positions alone cannot tell which is which, the faces do.
+TEST(BaseMesh, CoincidentVerticesAreMatchedByTheirFaces) {
+  TriMesh two = shapes::icosahedron();
+  const TriMesh other = shapes::icosahedron();
+  const auto n = static_cast<uint32_t>(two.positions.size());
+  // The second part's vertex 0 lands on the first part's vertex 3.
+  const Vec3d shift = two.positions[3] - other.positions[0];
+  for (const Vec3d& p : other.positions) two.positions.push_back(p + shift);
+  for (const Tri& t : other.triangles) two.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  ASSERT_EQ(two.positions[3], two.positions[n]);
+  SrMesh m = testing::subdivide(two, 2, Predictor::kButterfly);
+  for (int normal_bits : {0, 3}) {
+    auto e = encode_base_mesh(m.hierarchy, m.positions, 12, normal_bits);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    // Every decoded base vertex maps to an input vertex at its position, each input vertex once.
+    std::vector<bool> seen(m.positions.size(), false);
+    for (uint32_t v = 0; v < e->base_positions.size(); ++v) {
+      const uint32_t source = e->source_vertex[v];
+      ASSERT_LT(source, 2 * n);
+      EXPECT_FALSE(seen[source]) << v;
+      seen[source] = true;
+      EXPECT_LT(norm(m.positions[source] - e->base_positions[v]), 1e-3) << v;
+    }
+    // And the whole hierarchy maps one to one.
+    std::vector<bool> all(m.positions.size(), false);
+    for (uint32_t v = 0; v < e->source_vertex.size(); ++v) {
+      ASSERT_FALSE(all[e->source_vertex[v]]) << v;
+      all[e->source_vertex[v]] = true;
+    }
+  }
+  // The whole codec, with the automatic base precision (which no longer raises the bits for
+  // points that share every grid's cell): the file decodes to the encoder's reconstruction.
+  testing::add_noise(m.positions, 0.01, 5);
+  for (int clusters : {1, 2}) {
+    EncodeOptions o;
+    o.max_bytes = 3000;
+    o.segment.clusters = clusters;
+    auto e = encode_mesh(m.hierarchy, m.positions, o);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    EXPECT_LE(e->base_position_bits, 16);  // not raised to 24 for the shared position
+    auto d =
+        decode_mesh(std::span(reinterpret_cast<const uint8_t*>(e->file.data()), e->file.size()));
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    EXPECT_EQ(d->positions, e->reconstruction);
+  }
 }
 
 TEST(BaseMesh, EveryCutOrDamagedRefinementIsAnError) {

@@ -21,21 +21,30 @@ struct FaceMatch {
 };
 
 // Nearest encoder base vertex of every decoded vertex, through a hash grid of cell `cell`.
-// Fails when two decoded vertices pick the same one or one finds none within `cell`.
+// Where several encoder vertices share the nearest position, the faces decide: a decoded face
+// whose two other corners are matched names the third. Fails when two decoded vertices pick the
+// same one, one finds none within `cell`, or the faces leave a tie.
 Result<std::vector<uint32_t>> match_vertices(std::span<const Vec3d> original,
-                                             std::span<const Vec3d> decoded, double cell) {
+                                             std::span<const Tri> original_faces,
+                                             std::span<const Vec3d> decoded,
+                                             std::span<const Tri> decoded_faces, double cell) {
   auto key_of = [cell](const Vec3d& p, int dx, int dy, int dz) {
     const auto c = [cell](double x, int d) {
       return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / cell)) + d) & 0x1FFFFF;
     };
     return c(p.x, dx) | c(p.y, dy) << 21 | c(p.z, dz) << 42;
   };
+  const Error ambiguous{ErrorCode::kInvalidMesh, "base vertices closer than the quantisation step"};
   std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
   for (uint32_t i = 0; i < original.size(); ++i) grid[key_of(original[i], 0, 0, 0)].push_back(i);
   std::vector<uint32_t> match(decoded.size(), UINT32_MAX);
   std::vector<bool> taken(original.size(), false);
+  // Decoded vertices whose nearest input vertex shares its position with others: the faces
+  // decide among them below.
+  std::vector<uint32_t> tied;
   for (uint32_t i = 0; i < decoded.size(); ++i) {
     double best = cell * cell;
+    uint32_t copies = 0;
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
@@ -43,13 +52,46 @@ Result<std::vector<uint32_t>> match_vertices(std::span<const Vec3d> original,
           if (it == grid.end()) continue;
           for (uint32_t o : it->second) {
             const double d = squared_norm(original[o] - decoded[i]);
-            if (d <= best) best = d, match[i] = o;
+            if (d > best) continue;
+            if (match[i] != UINT32_MAX && original[o] == original[match[i]]) {
+              ++copies;  // another input vertex at the nearest position
+            } else {
+              best = d, match[i] = o, copies = 1;
+            }
           }
         }
-    if (match[i] == UINT32_MAX || taken[match[i]])
-      return make_error(ErrorCode::kInvalidMesh, "base vertices closer than the quantisation step");
+    if (match[i] == UINT32_MAX) return ambiguous;
+    if (copies > 1) {
+      tied.push_back(i);
+      match[i] = UINT32_MAX;
+      continue;
+    }
+    if (taken[match[i]]) return ambiguous;
     taken[match[i]] = true;
   }
+  if (tied.empty()) return match;
+  // An input face (a, b, c) is the only one with the directed edge a -> b: a decoded face with
+  // two matched corners names its third among the tied input vertices.
+  std::unordered_map<uint64_t, uint32_t> third;
+  for (const Tri& t : original_faces)
+    for (int k = 0; k < 3; ++k) third[uint64_t{t[k]} << 32 | t[(k + 1) % 3]] = t[(k + 2) % 3];
+  for (bool progress = true; progress;) {
+    progress = false;
+    for (const Tri& t : decoded_faces)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = match[t[k]], b = match[t[(k + 1) % 3]], c = t[(k + 2) % 3];
+        if (a == UINT32_MAX || b == UINT32_MAX || match[c] != UINT32_MAX) continue;
+        auto it = third.find(uint64_t{a} << 32 | b);
+        if (it == third.end() || taken[it->second] ||
+            !(squared_norm(original[it->second] - decoded[c]) <= cell * cell))
+          return ambiguous;
+        match[c] = it->second;
+        taken[it->second] = true;
+        progress = true;
+      }
+  }
+  for (uint32_t i : tied)
+    if (match[i] == UINT32_MAX) return ambiguous;  // a part with only tied vertices
   return match;
 }
 
@@ -222,7 +264,8 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
     // Draco's grid step is range / (2^bits - 1); a decoded vertex is within half a step of its
     // original on each axis, so within one step in space.
     const double step = grid.step(bits);
-    auto vertex_match = match_vertices(base.positions, decoded->positions, step);
+    auto vertex_match = match_vertices(base.positions, base.triangles, decoded->positions,
+                                       decoded->triangles, step);
     if (!vertex_match) {
       last = vertex_match.error();
       continue;

@@ -18,12 +18,16 @@ namespace {
 // A second coding of the coefficients doubles the encoder's time: only for 0.1 dB or more.
 constexpr double kSwitchDb = 0.1;
 
-// Whether two of the points round to the same point of Draco's grid at `bits`.
+// Whether two of the points at distinct positions round to the same point of Draco's grid at
+// `bits` (points at one position share every grid's cell; the base coder tells them apart by
+// their faces).
 bool shares_a_cell(std::span<const Vec3d> points, const DracoBase& grid, int bits) {
-  std::vector<std::array<int64_t, 3>> cells;
-  for (const Vec3d& p : points) cells.push_back(grid.cell(p, bits));
+  std::vector<std::pair<std::array<int64_t, 3>, std::array<double, 3>>> cells;
+  for (const Vec3d& p : points) cells.push_back({grid.cell(p, bits), {p.x, p.y, p.z}});
   std::sort(cells.begin(), cells.end());
-  return std::adjacent_find(cells.begin(), cells.end()) != cells.end();
+  for (size_t i = 1; i < cells.size(); ++i)
+    if (cells[i].first == cells[i - 1].first && cells[i].second != cells[i - 1].second) return true;
+  return false;
 }
 
 // The weight of a base vertex's tangential error against its normal error. A tangential move t
