@@ -76,14 +76,11 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   // spend bytes on it, about as much again (the factor 2 is measured: on fandisk and elephant
   // at three rates each it picked the best of 10..16 bits or one within 0.1 dB, docs/codec.md;
   // 1 and 0.5 tried since, docs/rd_settings.md).
-  bool everything = true;
-  for (uint32_t s = 0; s < curves.size(); ++s)
-    everything = everything && a.stream_bytes(curves, s) >= curves[s].bytes.back();
   // With the lifted transform the base error spreads even when everything is coded (the
   // details cannot absorb it: the analysis starts from the input, not from the coded base).
   const double spread_gain = 2 * butterfly_synthesis_gain(h.levels());
   const double kept_gain = lifted ? butterfly_synthesis_gain(h.levels()) : 1.0;
-  const double gain = everything ? kept_gain : spread_gain;
+  const double gain = a.keeps_everything(curves) ? kept_gain : spread_gain;
   const bool budgeted = coefficient_room != kNoCoefficientBudget;
   const double slope = a.taken.empty() ? INFINITY : a.taken.back().slope;
   const double tau2 = tangent_weight * tangent_weight;
@@ -162,10 +159,8 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
         return;
       }
       const Allocation left = allocate(curves, segments, uint64_t(room));
-      bool all = true;
-      for (uint32_t s = 0; s < curves.size(); ++s)
-        all = all && left.stream_bytes(curves, s) >= curves[s].bytes.back();
-      c.cost = (all ? kept_gain : spread_gain) * c.error + left.distortion;
+      c.cost =
+          (left.keeps_everything(curves) ? kept_gain : spread_gain) * c.error + left.distortion;
     } else {
       // No segment fits the budget: only the fixed part's size matters.
       c.cost = std::isfinite(slope) ? gain * c.error + slope * double(bytes) : double(bytes);
@@ -189,33 +184,29 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
     }
     evaluate(c);
   }
-  BasePrecision best{current.position_bits, current.normal_bits};
-  double chosen = INFINITY, current_cost = INFINITY, current_error = 0;
+  const BasePrecision kept{current.position_bits, current.normal_bits};
   const Candidate* pick = nullptr;
   const Candidate* now = nullptr;
   for (const Candidate& c : candidates) {
     if (!std::isfinite(c.cost)) continue;
     if (c.precision.position_bits == current.position_bits &&
         c.precision.normal_bits == current.normal_bits)
-      now = &c, current_cost = c.cost, current_error = gain * c.error;
+      now = &c;
     if (!pick || c.better_than(*pick)) pick = &c;
   }
-  if (pick) chosen = pick->cost;
+  if (!pick) return kept;
   // Another precision costs another coding of every coefficient: worth it only when it lowers
   // the distortion (with a budget: the one predicted; else the Lagrangian cost, distortion at
   // equal rate to first order) by kSwitchDb of the file's.
   const double switch_share = 1 - std::pow(10.0, -kSwitchDb / 10);
-  if (budgeted && now && now->overflow == pick->overflow &&
-      current_cost - chosen <= switch_share * current_cost)
-    return best;
-  if (!budgeted && std::isfinite(current_cost) && std::isfinite(slope) &&
-      current_cost - chosen <= switch_share * (a.distortion + current_error))
-    return best;
-  if (pick) {
-    best = pick->precision;
-    if (chosen_bytes) *chosen_bytes = draco[pick->bits_index];
-  }
-  return best;
+  if (now && budgeted && now->overflow == pick->overflow &&
+      now->cost - pick->cost <= switch_share * now->cost)
+    return kept;
+  if (now && !budgeted && std::isfinite(slope) &&
+      now->cost - pick->cost <= switch_share * (a.distortion + gain * now->error))
+    return kept;
+  if (chosen_bytes) *chosen_bytes = draco[pick->bits_index];
+  return pick->precision;
 }
 
 }  // namespace srwave::codec

@@ -37,7 +37,8 @@ struct BasePrecision {
 // (kNoCoefficientBudget) the least gain * error + slope * (chunk bytes), where the slope
 // (distortion per byte) and the gain come from the allocation `a`. The error is
 // weighted as the coefficients' is: its normal part by 1, its tangential part by
-// tangent_weight^2 (the normals of the input base). Candidates: `position_bits` (empty: all of
+// tangent_weight^2 plus a bend term for the tilt of the vertex's faces (the normals of the input
+// base; base_precision.cpp). Candidates: `position_bits` (empty: all of
 // kBasePositionBitsCandidates) times `normal_bits`. `h` and `positions` are the caller's SR
 // mesh and `current` its base as encode_base_mesh coded it (its size is reused; its precision is
 // returned if Draco codes no candidate, and when no candidate lowers the cost by more than

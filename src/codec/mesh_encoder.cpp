@@ -122,9 +122,12 @@ class Encoder {
   Result<std::string> assemble(uint64_t budget, EncodedMesh* out, bool reconstruct = true);
   std::vector<Vec3d> reconstruct_cut(const std::vector<uint64_t>& keep);
 
-  // The positions the base is coded from: the input's, or with the lifted transform the
-  // input's with its base vertices at their coarse values (the analysis' level 0).
-  std::span<const Vec3d> base_source();
+  // The positions the base is coded from: the input's, or with the lifted transform (once
+  // prepare_patches has made them) the input's with its base vertices at their coarse values.
+  std::span<const Vec3d> base_source() const {
+    return lifted_ && !lifted_input_.empty() ? std::span<const Vec3d>(lifted_input_)
+                                             : input_positions_;
+  }
 
   const SrHierarchy& input_h_;
   std::span<const Vec3d> input_positions_;
@@ -132,7 +135,7 @@ class Encoder {
   // The lifted transform: wanted with one cluster (one stream, unless the mesh has several
   // parts), dropped when the segmentation makes more streams.
   bool lifted_ = o_.lifted && o_.segment.clusters == 1;
-  std::vector<Vec3d> lifted_input_;  // base_source() of the lifted transform, made once
+  std::vector<Vec3d> lifted_input_;  // base_source() of the lifted transform
 
   EncodedBase base_;
   std::vector<uint8_t> chosen_base_bytes_;  // Draco's coding at the chosen bits, if made there
@@ -184,19 +187,6 @@ Status Encoder::prepare_base(BasePrecision precision) {
   return Ok{};
 }
 
-std::span<const Vec3d> Encoder::base_source() {
-  if (!lifted_) return input_positions_;
-  if (lifted_input_.empty()) {
-    const SrHierarchy& h = input_h_;
-    std::vector<Vec3d> coarse(input_positions_.begin(), input_positions_.end());
-    analyze(h, build_stencils(h, Predictor::kButterfly), coarse,
-            {.threads = o_.threads, .update = true});
-    lifted_input_.assign(input_positions_.begin(), input_positions_.end());
-    std::copy(coarse.begin(), coarse.begin() + h.vertex_count[0], lifted_input_.begin());
-  }
-  return lifted_input_;
-}
-
 Status Encoder::prepare_patches() {
   const SrHierarchy& h = base_.hierarchy;
   const int levels = h.levels();
@@ -206,6 +196,17 @@ Status Encoder::prepare_patches() {
   global_detail.assign(target_.begin(), target_.end());
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
   Stencils global = build_stencils(h, Predictor::kButterfly);
+  if (lifted_) {
+    // The lifted analysis' coarse level, what the base is then coded from (the input's vertex
+    // ids): a single patch's transform is the global one.
+    global_detail.assign(target_.begin(), target_.end());
+    analyze(h, global, global_detail, {.threads = o_.threads, .update = true});
+    lifted_input_.assign(input_positions_.begin(), input_positions_.end());
+    for (uint32_t v = 0; v < h.vertex_count[0]; ++v)
+      lifted_input_[base_.source_vertex[v]] = global_detail[v];
+    global_detail.assign(target_.begin(), target_.end());
+    std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
+  }
   analyze(h, global, global_detail, {.threads = o_.threads});
   SegmentOptions so = o_.segment;
   if (so.level < 0) so.level = std::max(levels - 3, 0);
@@ -582,12 +583,17 @@ void Encoder::write_fixed_chunks() {
 Status Encoder::encode_coefficient_streams(BasePrecision precision, uint64_t max_bytes) {
   SRWAVE_TRY(prepare_base(precision));
   if (layouts_.empty()) {
+    // With the lifted transform the first base is the input's: the coarse values it is coded
+    // from come with the hierarchy (prepare_patches), and then the base is coded again.
+    const bool first_lifted = lifted_ && lifted_input_.empty();
     SRWAVE_TRY(prepare_patches());
-    if (lifted_ && layouts_.size() != 1) {  // several parts: the plain transform, base again
-      lifted_ = false;
+    if (lifted_ && layouts_.size() != 1) {
+      lifted_ = false;  // several parts: the plain transform, whose base this is
+      if (!first_lifted) SRWAVE_TRY(prepare_base(precision));
+    } else if (first_lifted) {
       SRWAVE_TRY(prepare_base(precision));
-      if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
     }
+    if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
   }
   prepare_coefficients();
   write_fixed_chunks();

@@ -49,6 +49,12 @@ struct Allocation {
   uint64_t stream_bytes(std::span<const RdCurve> curves, uint32_t s) const {
     return curves[s].bytes[cut[s]] + (s == partial_stream ? partial_bytes : 0);
   }
+  // Whether it keeps every stream whole.
+  bool keeps_everything(std::span<const RdCurve> curves) const {
+    for (uint32_t s = 0; s < curves.size(); ++s)
+      if (stream_bytes(curves, s) < curves[s].bytes.back()) return false;
+    return true;
+  }
 };
 
 // The best cuts within `budget` bytes (UINT64_MAX: everything); leftover bytes of at least
