@@ -91,6 +91,7 @@ target_link_libraries(srwave_segment PUBLIC srwave_wavelet)
 # Remeshing (irregular -> normal-mesh-like SR): wavelet stencils and metrics below it.
 add_library(srwave_remesh
   src/remesh/base_complex.cpp
+  src/remesh/capture.cpp
   src/remesh/maps.cpp
   src/remesh/regions.cpp
   src/remesh/refine.cpp

@@ -126,12 +126,18 @@ TEST(RemeshMaps, EveryInputVertexLiesOverTheBase) {
 // The collapse error bound: a thin spike keeps base vertices, so every input vertex stays within
 // the bound of the base (up to the angle-raising flips on nearly flat parts); without the bound
 // Lindstrom-Turk's volume cost gives the spike away.
-TEST(RemeshBase, ErrorBoundKeepsAThinSpike) {
-  TriMesh input = shapes::sphere(4);
+// A sphere whose topmost vertex is pulled out to `scale` times its radius: a thin spike.
+TriMesh spiky_sphere(double scale) {
+  TriMesh mesh = shapes::sphere(4);
   size_t tip = 0;
-  for (size_t v = 0; v < input.positions.size(); ++v)
-    if (input.positions[v].z > input.positions[tip].z) tip = v;
-  input.positions[tip] = 1.8 * input.positions[tip];
+  for (size_t v = 0; v < mesh.positions.size(); ++v)
+    if (mesh.positions[v].z > mesh.positions[tip].z) tip = v;
+  mesh.positions[tip] = scale * mesh.positions[tip];
+  return mesh;
+}
+
+TEST(RemeshBase, ErrorBoundKeepsAThinSpike) {
+  const TriMesh input = spiky_sphere(1.8);
   const double diagonal = bounding_box(input.positions).diagonal();
   auto farthest = [&](double bound) {
     auto bases = remesh_detail::build_base_complexes(input, {24}, true, bound * diagonal);
@@ -148,6 +154,33 @@ TEST(RemeshBase, ErrorBoundKeepsAThinSpike) {
   const double bounded = farthest(0.05);
   EXPECT_GT(unbounded, 0.1) << "the spike is lost without the bound";
   EXPECT_LE(bounded, 0.05 * 1.5);
+}
+
+// Feature capture: a spike thinner than the finest edges, which a small base without the error
+// bound gives away and no piercing along the predicted normals reaches, pulls finest-level
+// vertices onto its vertices: the input's distance to the SR mesh drops, no face flips.
+TEST(Remesh, CaptureBringsBackAThinSpike) {
+  const TriMesh input = spiky_sphere(1.3);
+  RemeshOptions options;
+  options.base_vertices = 40;
+  options.levels = 3;
+  options.threads = 2;
+  auto run = [&](bool capture) {
+    options.capture_features = capture;
+    auto r = remesh(input, options);
+    EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+    return r.ok() ? r->report : RemeshReport{};
+  };
+  const RemeshReport with = run(true), without = run(false);
+  EXPECT_EQ(without.level_reports.back().captured, 0u);
+  EXPECT_GT(with.level_reports.back().captured, 0u);
+  for (size_t j = 0; j + 1 < with.level_reports.size(); ++j)
+    EXPECT_EQ(with.level_reports[j].captured, 0u) << "only the finest level captures";
+  EXPECT_LE(with.flipped_faces, without.flipped_faces);
+  const double diagonal = with.distance.bbox_diagonal;
+  EXPECT_GT(without.distance.ref_to_test.max, 0.05 * diagonal) << "the refinement misses it";
+  EXPECT_LT(with.distance.ref_to_test.max, 0.5 * without.distance.ref_to_test.max);
+  EXPECT_GT(with.distance.psnr_db, without.distance.psnr_db);
 }
 
 TEST(Remesh, TorusGenusOne) {

@@ -23,7 +23,7 @@ struct RemeshArgs {
   size_t samples = 0;
   double base_max_error = -1;  // percent of the diagonal; < 0: the library's default
   int threads = 0;
-  bool json = false, no_flips = false, no_evaluate = false;
+  bool json = false, no_flips = false, no_evaluate = false, no_capture = false;
 };
 
 nlohmann::json angles_json(const AngleStatistics& a) {
@@ -41,7 +41,8 @@ nlohmann::json report_json(const RemeshArgs& args, const RemeshReport& r) {
                       {"pierced", l.pierced},
                       {"closest_point", l.closest_point},
                       {"edge_midpoint", l.edge_midpoint},
-                      {"relaxed", l.relaxed}});
+                      {"relaxed", l.relaxed},
+                      {"captured", l.captured}});
   nlohmann::json trials = nlohmann::json::array();
   for (const RemeshTrial& t : r.trials)
     trials.push_back({{"base_vertices", t.base_vertices},
@@ -100,8 +101,8 @@ void print_text(const RemeshArgs& args, const RemeshReport& r) {
   for (const RemeshLevelReport& l : r.level_reports)
     fmt::print(
         "level {:>2}: {:>9} new vertices, {:>9} pierced, {:>7} closest point, {:>7} relaxed, "
-        "{:>7} edge midpoint\n",
-        l.level, l.odd, l.pierced, l.closest_point, l.relaxed, l.edge_midpoint);
+        "{:>7} edge midpoint, {:>5} captured\n",
+        l.level, l.odd, l.pierced, l.closest_point, l.relaxed, l.edge_midpoint, l.captured);
   if (r.trials.size() > 1) {
     fmt::print("tried:   ");
     for (const RemeshTrial& t : r.trials)
@@ -150,6 +151,7 @@ int run_remesh(const RemeshArgs& args) {
   options.error_samples = args.samples;
   options.threads = args.threads;
   options.flip_base_edges = !args.no_flips;
+  options.capture_features = !args.no_capture;
   options.evaluate = !args.no_evaluate;
   options.progress = terminal_progress();
   auto result = remesh(*mesh, options, args.input);
@@ -203,6 +205,9 @@ void add_remesh_command(CLI::App& app, CommandList& commands) {
       ->default_val(0)
       ->check(CLI::NonNegativeNumber);
   sub->add_flag("--no-flips", args->no_flips, "keep the simplified base complex as is");
+  sub->add_flag("--no-capture", args->no_capture,
+                "leave the finest level's vertices where the refinement put them (no feature "
+                "capture of input vertices the SR surface misses)");
   sub->add_flag("--no-evaluate", args->no_evaluate,
                 "skip the error, normal-share and face checks (faster)");
   sub->add_flag("--json", args->json, "print the report as JSON");

@@ -50,6 +50,9 @@ class SurfaceIndex {
   std::unique_ptr<Impl> impl_;
 };
 
+// The closest point of triangle (a, b, c) to q, computed as SurfaceIndex computes it.
+Vec3d closest_point_on_triangle(const Vec3d& q, const Vec3d& a, const Vec3d& b, const Vec3d& c);
+
 // Default number of area samples per direction: kDefaultSamplesPerFace per triangle of the
 // sampled mesh, at least kMinDefaultSamples. Measured to keep the RMS within 1 % of its converged
 // value (docs/metrics.md, "Sampling density").

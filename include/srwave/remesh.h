@@ -81,7 +81,10 @@ struct RemeshOptions {
   // repaired like a folded one.
   double min_angle_degrees = 1.0;
   bool flip_base_edges = true;  // raise the base triangles' angles by edge flips
-  bool evaluate = true;         // measure the distance to the input and the coefficient shares
+  // Finest-level vertices move onto input vertices the SR surface misses by more than half an
+  // edge (thin fins and spikes: camel's mouth), where the faces around them keep facing the input.
+  bool capture_features = true;
+  bool evaluate = true;  // measure the distance to the input and the coefficient shares
   // Area samples per direction for the distance; 0: the metrics default, at most
   // kLargeOutputSamples.
   size_t error_samples = 0;
@@ -108,6 +111,9 @@ struct RemeshLevelReport {
   uint32_t closest_point = 0;  // fallback: the closest input point (non-normal)
   uint32_t edge_midpoint = 0;  // fold repair: the parent edge's midpoint (non-normal)
   uint32_t relaxed = 0;  // orientation repair: relaxed tangentially, then projected (non-normal)
+  // feature capture: moved onto an input vertex the level's surface missed (non-normal; also
+  // counted above by their first placement)
+  uint32_t captured = 0;
 };
 
 // One base size the automatic choice refined (RemeshOptions::accept_*).

@@ -43,6 +43,20 @@ inline Box box_of(const Node& n, int c) {
 struct Triangle {
   Vec3d a, b, c;
 };
+// The triangle of p0, p1, p2 in that order (a opposite the longest edge, the cycle kept), and
+// whether it is a sliver (all angles' sines below kSliverSine).
+inline Triangle ordered_triangle(const Vec3d& p0, const Vec3d& p1, const Vec3d& p2) {
+  const Vec3d p[3] = {p0, p1, p2};
+  double len2[3];
+  for (int k = 0; k < 3; ++k) len2[k] = squared_norm(p[(k + 2) % 3] - p[(k + 1) % 3]);
+  const int a = len2[1] > len2[0] ? (len2[2] > len2[1] ? 2 : 1) : (len2[2] > len2[0] ? 2 : 0);
+  return {p[a], p[(a + 1) % 3], p[(a + 2) % 3]};
+}
+inline bool is_sliver(const Triangle& t) {
+  const double sine2 = squared_norm(cross(t.b - t.a, t.c - t.a)) /
+                       (squared_norm(t.b - t.a) * squared_norm(t.c - t.a));
+  return sine2 < kSliverSine * kSliverSine;
+}
 
 // Arrays that the build fills in parallel without value-initialising them first (zeroing them
 // was a seventh of the build time). The element types are implicit-lifetime aggregates.

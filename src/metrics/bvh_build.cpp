@@ -246,15 +246,10 @@ Bvh build_bvh(const TriMesh& mesh) {
       const uint32_t f = refs[i].face;
       const Tri& t = mesh.triangles[f];
       // Vertex a opposite the longest edge (see Triangle).
-      Vec3d p[3] = {mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]};
-      double len2[3];
-      for (int k = 0; k < 3; ++k) len2[k] = squared_norm(p[(k + 2) % 3] - p[(k + 1) % 3]);
-      const int a = len2[1] > len2[0] ? (len2[2] > len2[1] ? 2 : 1) : (len2[2] > len2[0] ? 2 : 0);
-      const Triangle tri{p[a], p[(a + 1) % 3], p[(a + 2) % 3]};
-      const double sine2 = squared_norm(cross(tri.b - tri.a, tri.c - tri.a)) /
-                           (squared_norm(tri.b - tri.a) * squared_norm(tri.c - tri.a));
+      const Triangle tri =
+          ordered_triangle(mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]);
       bvh.triangles[i] = tri;
-      bvh.face[i] = f | (sine2 < kSliverSine * kSliverSine ? kSliver : 0);
+      bvh.face[i] = f | (is_sliver(tri) ? kSliver : 0);
       bvh.slot[f] = static_cast<uint32_t>(i);
     }
   });

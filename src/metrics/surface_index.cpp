@@ -228,6 +228,11 @@ struct SurfaceIndex::Impl : Bvh {
   }
 };
 
+Vec3d closest_point_on_triangle(const Vec3d& q, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const Triangle t = ordered_triangle(a, b, c);
+  return is_sliver(t) ? closest_on_sliver(q, t) : closest_on_triangle(q, t);
+}
+
 SurfaceIndex::SurfaceIndex(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 SurfaceIndex::SurfaceIndex(SurfaceIndex&&) noexcept = default;
 SurfaceIndex& SurfaceIndex::operator=(SurfaceIndex&&) noexcept = default;

@@ -587,9 +587,25 @@ Refined refine(const RefineInput& in) {
         untangler->set_margin(0);
         for (uint8_t& fl : flip) fl = fl == 1;
       }
-      if (j == h.levels())
-        out.finest_flipped = static_cast<size_t>(std::count(flip.begin(), flip.end(), 1));
     }
+    // Features the finest surface misses pull new vertices onto themselves; the faces around
+    // what moved are checked again (the moves keep them facing the input).
+    uint32_t captured = 0;
+    if (in.input && opt.capture_features && j == h.levels()) {
+      const Captured c =
+          capture_missed_features(h, *in.input, *in.input_index, faces, x, min_angle_rad);
+
+      captured = c.vertices;
+      std::vector<uint8_t> changed(h.vertex_count[j], 0);
+      for (uint32_t v : c.changed) changed[v] = 1;
+      for (uint32_t f = 0; f < faces.size(); ++f) {
+        const Tri& t = faces[f];
+        if (changed[t[0]] || changed[t[1]] || changed[t[2]])
+          flip[f] = flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
+      }
+    }
+    if (in.input && j == h.levels())
+      out.finest_flipped = static_cast<size_t>(std::count(flip.begin(), flip.end(), 1));
 
     RemeshLevelReport report;
     report.level = j;
@@ -600,6 +616,7 @@ Refined refine(const RefineInput& in) {
       report.edge_midpoint += pl == kMidpoint;
       report.relaxed += pl == kRelaxed;
     }
+    report.captured = captured;
     out.levels.push_back(report);
     work_done += s.count;
     if (in.progress) in.progress(work_done / work_total);

@@ -100,4 +100,21 @@ struct Refined {
 // Level by level: Butterfly prediction, piercing along the predicted normal, fold repair.
 Refined refine(const RefineInput& in);
 
+// Feature capture (capture.cpp), after the finest level's repairs: each input vertex farther
+// from the SR surface than kCaptureEdges mean edge lengths of the nearest face (measured before
+// any capture), farthest first, moves the nearest of the finest level's new vertices around
+// that face (unmoved, at most kCaptureTries of them) onto itself and that vertex's unmoved new
+// neighbours to their closest input points, unless a move before has come within that distance
+// of it; a move is kept only if no face around them reverses, falls below min_angle_rad or
+// points against the input (flipped_against_input). `faces`: the finest level's.
+inline constexpr double kCaptureEdges = 0.5;
+inline constexpr size_t kCaptureTries = 8;
+struct Captured {
+  uint32_t vertices = 0;          // moved onto input vertices
+  std::vector<uint32_t> changed;  // those and their neighbours, sorted
+};
+Captured capture_missed_features(const SrHierarchy& h, const TriMesh& input,
+                                 const SurfaceIndex& input_index, const std::vector<Tri>& faces,
+                                 std::vector<Vec3d>& x, double min_angle_rad);
+
 }  // namespace srwave::remesh_detail
