@@ -47,12 +47,14 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
   sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", a->base_vertices,
-                  "remeshing: base complex vertices [default: the smallest of V/64, 2V/64, ... (at "
-                  "least 64, at most V/4) within 1.5 % of the diagonal of every input vertex]")
+                  "remeshing: base complex vertices [default: as srwave remesh, the smallest of "
+                  "300, 1.41x300, 2x300, ... up to a quarter of the input whose refinement has no "
+                  "flipped face, >= 90 % normal coefficients and a quick PSNR >= 78 dB]")
       ->check(CLI::Range(4u, 1u << 24));
   sub->add_option("--base-max-error", a->base_max_error,
                   "remeshing: no base collapse may leave an input vertex farther than this from "
-                  "the base, in % of the bbox diagonal (keeps thin parts; 0: no bound)")
+                  "the base, in % of the bbox diagonal (keeps thin parts; 0: no bound, unlike "
+                  "srwave remesh, whose automatic base size defaults to 0.5)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--remesh", a->remesh,
