@@ -19,7 +19,7 @@ runs=(
   "elephant|elephant|"
   "fandisk|fandisk|--base-vertices 100 --levels 4"
   "camel|camel|--remesh never"
-  "camel-remeshed|camel|--base-vertices 600 --levels 5 --base-max-error 0.5"
+  "camel-remeshed|camel|--base-vertices 825 --levels 4 --base-max-error 0.5"
 )
 common="--clusters 1 --bpv 0.25,0.5,1,1.5,2,3,4,6,8,12,16,24,32 --full --draco"
 common+=" --draco-bits 6,7,8,9,10,11,12,13,14"
