@@ -11,7 +11,8 @@
 // (entropy decoding, synthesis and the parsing before them: Draco base, hierarchy, segmentation,
 // patch stencils). Draco: draco_encode of the finest SR mesh as a TriMesh (Edgebreaker, speed 0)
 // at 14 and 11 position bits; only draco_decode is timed. BM_DecodeMeshUnitTangentWeight decodes
-// the same budget coded with tangent weight 1 (what the default of 1/8 costs the decoder here);
+// the same budget coded with tangent weight 1 (what the default of 1/8 costs the decoder here),
+// BM_DecodeMeshPlain with the plain Butterfly (no update pass);
 // BM_DecodeRemeshed a real remeshed sample (armadillo, 5 levels, 631 810 SR vertices) at 4 bits
 // per input vertex (the bpv of docs/rd.md) and per SR vertex. BM_EncodeMeshThreads/2 is the
 // default encode on two threads (wall clock; the same bytes). BM_DecodeMeshProgressive decodes
@@ -163,10 +164,10 @@ struct MeshFixture {
   double bpv = 0, psnr = 0;
 };
 
-// The file of the default options, or with the tangential components weighted like the
-// normal ones (as before container version 3), or of one cluster (one stream: the lifted
-// Butterfly, container version 7).
-enum class FileKind { kDefault, kUnitTangentWeight, kOneCluster };
+// The file of the default options (two clusters: several streams, the lifted Butterfly stream
+// by stream, container version 8), or with the tangential components weighted like the normal
+// ones (as before container version 3), or with the plain Butterfly (`--no-update`).
+enum class FileKind { kDefault, kUnitTangentWeight, kPlain };
 const MeshFixture& mesh_fixture(FileKind kind = FileKind::kDefault) {
   static std::map<FileKind, MeshFixture> fixtures;
   auto it = fixtures.find(kind);
@@ -177,7 +178,7 @@ const MeshFixture& mesh_fixture(FileKind kind = FileKind::kDefault) {
     x.sr_vertices = mesh.hierarchy.total_vertex_count();
     EncodeOptions o = mesh_encode_options();
     if (kind == FileKind::kUnitTangentWeight) o.tangent_weight = 1;
-    if (kind == FileKind::kOneCluster) o.segment.clusters = 1;
+    if (kind == FileKind::kPlain) o.lifted = false;
     auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
     if (!e) {
       std::fprintf(stderr, "encode_mesh: %s\n", e.error().message.c_str());
@@ -315,12 +316,12 @@ void BM_DecodeMeshUnitTangentWeight(benchmark::State& state) {
   decode_mesh_benchmark(state, FileKind::kUnitTangentWeight);
 }
 BENCHMARK(BM_DecodeMeshUnitTangentWeight)->Unit(benchmark::kMillisecond);
-// The same budget with one cluster: one stream and the lifted Butterfly, whose synthesis adds
-// the update step (a pass over each level's odd vertices) to the plain one's.
-void BM_DecodeMeshLifted(benchmark::State& state) {
-  decode_mesh_benchmark(state, FileKind::kOneCluster);
+// The same budget with the plain Butterfly, whose synthesis has no update step (the lifted one
+// adds a pass over each level's odd vertices).
+void BM_DecodeMeshPlain(benchmark::State& state) {
+  decode_mesh_benchmark(state, FileKind::kPlain);
 }
-BENCHMARK(BM_DecodeMeshLifted)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DecodeMeshPlain)->Unit(benchmark::kMillisecond);
 
 // A streaming client's refinement: a ProgressiveDecoder opened once (untimed) decodes the whole
 // file per iteration, so the parse of the model is not repeated.

@@ -288,16 +288,19 @@ TEST(MeshCodec, EveryPrefixDecodesProgressively) {
   const TriMesh original = finest_mesh(sample().hierarchy, sample().positions);
   struct Case {
     double tangent_weight;
-    int clusters;  // 1: one stream, the lifted Butterfly
+    int clusters;  // 1: one stream; 2: several (the lifted Butterfly stream by stream)
+    bool lifted = true;
   };
-  for (const Case c : {Case{EncodeOptions{}.tangent_weight, 2}, Case{1.0, 2},
-                       Case{EncodeOptions{}.tangent_weight, 1}}) {
-    SCOPED_TRACE(::testing::Message() << c.tangent_weight << " " << c.clusters);
+  for (const Case c :
+       {Case{EncodeOptions{}.tangent_weight, 2}, Case{1.0, 2},
+        Case{EncodeOptions{}.tangent_weight, 1}, Case{EncodeOptions{}.tangent_weight, 2, false}}) {
+    SCOPED_TRACE(::testing::Message() << c.tangent_weight << " " << c.clusters << " " << c.lifted);
     const bool surface = c.tangent_weight != 1.0;
     EncodeOptions o;
     o.max_bytes = 30000;
     o.tangent_weight = c.tangent_weight;
     o.segment.clusters = c.clusters;
+    o.lifted = c.lifted;
     auto e = encode_mesh(sample().hierarchy, sample().positions, o);
     ASSERT_TRUE(e.ok()) << e.error().message;
     auto view = read_container(bytes_of(e->file));
@@ -334,33 +337,37 @@ TEST(MeshCodec, EveryPrefixDecodesProgressively) {
 // PB and PB-SYM: a patch decoded alone (global, border and its own stream) reproduces its part
 // of the full decode exactly.
 TEST(MeshCodec, PatchesDecodeIndependently) {
-  for (BorderRule rule : {BorderRule::kPB, BorderRule::kPBSym}) {
-    EncodeOptions o;
-    o.border = rule;
-    auto e = encode_mesh(sample().hierarchy, sample().positions, o);
-    ASSERT_TRUE(e.ok()) << e.error().message;
-    auto full = decode_mesh(bytes_of(e->file));
-    ASSERT_TRUE(full.ok());
-    auto transform =
-        build_patch_transform(full->hierarchy, full->segmentation_level, full->face_patch, rule);
-    ASSERT_TRUE(transform.ok());
-    ASSERT_GE(transform->patch_count, 2u);
-    for (uint32_t p = 0; p < transform->patch_count; ++p) {
-      DecodeOptions alone;
-      alone.default_patch_bytes = 0;
-      alone.patch_bytes = {{p, UINT64_MAX}};
-      auto d = decode_mesh(bytes_of(e->file), alone);
-      ASSERT_TRUE(d.ok());
-      size_t checked = 0, differ = 0;
-      for (uint32_t v = 0; v < d->positions.size(); ++v) {
-        if (!decodes_with(*transform, v, p)) continue;
-        ++checked;
-        differ += d->positions[v] != full->positions[v];
+  for (BorderRule rule : {BorderRule::kPB, BorderRule::kPBSym})
+    for (bool lifted : {false, true}) {
+      EncodeOptions o;
+      o.border = rule;
+      o.lifted = lifted;  // lifted: each stream updates its own vertices (format version 8)
+      auto e = encode_mesh(sample().hierarchy, sample().positions, o);
+      ASSERT_TRUE(e.ok()) << e.error().message;
+      EXPECT_EQ(e->lifted, lifted);
+      auto full = decode_mesh(bytes_of(e->file));
+      ASSERT_TRUE(full.ok());
+      auto transform =
+          build_patch_transform(full->hierarchy, full->segmentation_level, full->face_patch, rule);
+      ASSERT_TRUE(transform.ok());
+      ASSERT_GE(transform->patch_count, 2u);
+      for (uint32_t p = 0; p < transform->patch_count; ++p) {
+        DecodeOptions alone;
+        alone.default_patch_bytes = 0;
+        alone.patch_bytes = {{p, UINT64_MAX}};
+        auto d = decode_mesh(bytes_of(e->file), alone);
+        ASSERT_TRUE(d.ok());
+        size_t checked = 0, differ = 0;
+        for (uint32_t v = 0; v < d->positions.size(); ++v) {
+          if (!decodes_with(*transform, v, p)) continue;
+          ++checked;
+          differ += d->positions[v] != full->positions[v];
+        }
+        EXPECT_GT(checked, 0u);
+        EXPECT_EQ(differ, 0u) << border_rule_name(rule) << (lifted ? " lifted" : "") << " patch "
+                              << p;
       }
-      EXPECT_GT(checked, 0u);
-      EXPECT_EQ(differ, 0u) << border_rule_name(rule) << " patch " << p;
     }
-  }
 }
 
 // A decoder opened once on the fixed chunks decodes growing prefixes (a stream arriving) and
@@ -462,19 +469,36 @@ TEST(ProgressiveDecoder, RejectsAnotherFileAndBadPrefixes) {
   EXPECT_EQ(intact->positions, e.reconstruction);
 }
 
-TEST(MeshCodec, UndecodedPatchesGetMidpointsOrButterfly) {
-  const EncodedMesh& e = full_encoding();
+// A file decoded without any patch data, its patches predicted by Butterfly and by midpoints,
+// and the patch transform of the file (the streams of its vertices).
+struct WithoutPatches {
+  Result<DecodedMesh> butterfly, midpoint;
+  Result<PatchTransform> transform;
+};
+WithoutPatches decode_without_patches(const std::string& file) {
   DecodeOptions none;
   none.default_patch_bytes = 0;
-  auto butterfly = decode_mesh(bytes_of(e.file), none);
+  auto butterfly = decode_mesh(bytes_of(file), none);
   none.undecoded = UndecodedPrediction::kMidpoint;
-  auto midpoint = decode_mesh(bytes_of(e.file), none);
-  ASSERT_TRUE(butterfly.ok() && midpoint.ok());
+  auto midpoint = decode_mesh(bytes_of(file), none);
+  Result<PatchTransform> transform = make_error(ErrorCode::kInvalidArgument, "not decoded");
+  if (midpoint)
+    transform = build_patch_transform(midpoint->hierarchy, midpoint->segmentation_level,
+                                      midpoint->face_patch, midpoint->border);
+  return {std::move(butterfly), std::move(midpoint), std::move(transform)};
+}
+
+TEST(MeshCodec, UndecodedPatchesGetMidpointsOrButterfly) {
+  // The plain Butterfly: a patch's odd vertices end at their parents' midpoints (the lifted one
+  // predicts from its coarse values, which the update of finer levels then moves).
+  EncodeOptions plain;
+  plain.lifted = false;
+  const auto encoded = encode_mesh(sample().hierarchy, sample().positions, plain);
+  ASSERT_TRUE(encoded.ok()) << encoded.error().message;
+  auto [butterfly, midpoint, t] = decode_without_patches(encoded->file);
+  ASSERT_TRUE(butterfly.ok() && midpoint.ok() && t.ok());
   EXPECT_NE(butterfly->positions, midpoint->positions);
   // Midpoints: every odd vertex of a patch stream is the midpoint of its parent edge.
-  auto t = build_patch_transform(midpoint->hierarchy, midpoint->segmentation_level,
-                                 midpoint->face_patch, midpoint->border);
-  ASSERT_TRUE(t.ok());
   const SrHierarchy& h = midpoint->hierarchy;
   size_t patch_vertices = 0;
   for (uint32_t v = h.base_vertex_count(); v < h.total_vertex_count(); ++v) {
@@ -485,6 +509,28 @@ TEST(MeshCodec, UndecodedPatchesGetMidpointsOrButterfly) {
     ASSERT_LT(norm(midpoint->positions[v] - mid), 1e-12);
   }
   EXPECT_GT(patch_vertices, 0u);
+}
+
+// The lifted Butterfly with several streams: an undecoded patch's prediction changes only its
+// own vertices; the global and border vertices, whose updates come from their own streams, are
+// the same with either prediction.
+TEST(MeshCodec, UndecodedLiftedPatchesLeaveTheOtherStreamsAlone) {
+  const EncodedMesh& e = full_encoding();
+  ASSERT_TRUE(e.lifted);
+  ASSERT_GE(e.streams.size(), 3u);
+  auto [butterfly, midpoint, t] = decode_without_patches(e.file);
+  ASSERT_TRUE(butterfly.ok() && midpoint.ok() && t.ok());
+  size_t shared = 0, patch_differ = 0;
+  for (uint32_t v = 0; v < midpoint->positions.size(); ++v) {
+    if (t->vertex_stream[v] < t->patch_count) {
+      patch_differ += butterfly->positions[v] != midpoint->positions[v];
+      continue;
+    }
+    ++shared;
+    ASSERT_EQ(butterfly->positions[v], midpoint->positions[v]) << v;
+  }
+  EXPECT_GT(shared, 0u);
+  EXPECT_GT(patch_differ, 0u);
 }
 
 TEST(MeshCodec, FlippedBytesAreDetected) {
@@ -564,10 +610,17 @@ TEST(MeshCodec, HostileHeadersGiveClearErrors) {
       "patches");
   expect_error(with_payload(file, ChunkType::kSegmentation, [](auto& p) { p.resize(6); }),
                "segmentation");
-  // The lifted transform in a file of several streams (an encoder writes it for one only).
+  // An unknown transform, and the lifted transform in a file of several streams that says it
+  // is of version 7 (where it was for one stream only).
   ASSERT_GE(full_encoding().streams.size(), 2u);
-  expect_error(with_payload(file, ChunkType::kHeader, [](auto& p) { p[41] = 1; }),
-               "lifted transform");
+  ASSERT_TRUE(full_encoding().lifted);
+  expect_error(with_payload(file, ChunkType::kHeader, [](auto& p) { p[41] = 2; }),
+               "unknown transform");
+  std::string seven = file;
+  seven[4] = 7;
+  const uint32_t seven_crc = crc32c(seven.data(), 16);
+  std::memcpy(seven.data() + 16, &seven_crc, 4);
+  expect_error(seven, "before version 8");
 }
 
 TEST(MeshCodec, RejectsBadInputAndOptions) {
@@ -652,9 +705,9 @@ TEST(MeshCodec, OneClusterTakesTheLiftedButterfly) {
   EXPECT_EQ(d->positions, p->reconstruction);
 }
 
-// The update step needs a single stream: a mesh of two parts makes two patches even with one
-// cluster, and the encoder falls back to the plain Butterfly.
-TEST(MeshCodec, SeveralPartsKeepThePlainButterfly) {
+// A mesh of two parts makes two patches even with one cluster: the lifted Butterfly, each
+// stream updating its own vertices (before format version 8: the plain one).
+TEST(MeshCodec, SeveralPartsTakeTheLiftedButterflyStreamByStream) {
   TriMesh two = shapes::icosahedron();
   const TriMesh other = shapes::icosahedron();
   const uint32_t n = static_cast<uint32_t>(two.positions.size());
@@ -665,7 +718,7 @@ TEST(MeshCodec, SeveralPartsKeepThePlainButterfly) {
   auto e = encode_mesh(sr.hierarchy, sr.positions, one_cluster(4000));
   ASSERT_TRUE(e.ok()) << e.error().message;
   EXPECT_GE(e->streams.size(), 2u);
-  EXPECT_FALSE(e->lifted);
+  EXPECT_TRUE(e->lifted);
   auto d = decode_mesh(bytes_of(e->file));
   ASSERT_TRUE(d.ok()) << d.error().message;
   EXPECT_EQ(d->positions, e->reconstruction);
@@ -753,28 +806,41 @@ TEST(MeshCodec, GoldenVersion6) {
   EXPECT_FALSE(s->lifted);
 }
 
-// Format version 7, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
-// One cluster, so the file takes the lifted Butterfly.
+// Format version 7 (the lifted Butterfly with one stream only), written by srwave before
+// version 8: one cluster, the lifted Butterfly, a base normal refinement of 3 bits.
 TEST(MeshCodec, GoldenVersion7) {
-  const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
-  if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
-    SrMesh small = half_rough_sphere(3);
-    EncodeOptions o = one_cluster(3000);
-    o.base_normal_bits = 3;  // the file holds a refinement whatever the choice would be
-    auto e = encode_mesh(small.hierarchy, small.positions, o);
-    ASSERT_TRUE(e.ok());
-    ASSERT_TRUE(e->lifted);
-    std::ofstream(dir + "mesh_v7.srw", std::ios::binary) << e->file;
-    std::ofstream out(dir + "mesh_v7_decoded.txt");
-    out.precision(17);
-    for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
-  }
   expect_golden_decodes("mesh_v7");
   auto s = summarize_mesh_file(bytes_of(read_golden("mesh_v7")));
   ASSERT_TRUE(s.ok()) << s.error().message;
   EXPECT_EQ(s->container_version, 7);
   EXPECT_EQ(s->base_normal_bits, 3);
   EXPECT_TRUE(s->lifted);
+}
+
+// Format version 8, the current one: SRWAVE_WRITE_GOLDEN=1 rewrites it (only for a new version).
+// Two clusters: several streams with the lifted Butterfly.
+TEST(MeshCodec, GoldenVersion8) {
+  const std::string dir = std::string(SRWAVE_TEST_DATA) + "/golden/";
+  if (std::getenv("SRWAVE_WRITE_GOLDEN")) {
+    SrMesh small = half_rough_sphere(3);
+    EncodeOptions o;
+    o.max_bytes = 4000;
+    o.segment.level = 1;  // patches of level 1 even where they would merge into one
+    auto e = encode_mesh(small.hierarchy, small.positions, o);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    ASSERT_TRUE(e->lifted);
+    ASSERT_GE(e->streams.size(), 3u);
+    std::ofstream(dir + "mesh_v8.srw", std::ios::binary) << e->file;
+    std::ofstream out(dir + "mesh_v8_decoded.txt");
+    out.precision(17);
+    for (const Vec3d& p : e->reconstruction) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  }
+  expect_golden_decodes("mesh_v8");
+  auto s = summarize_mesh_file(bytes_of(read_golden("mesh_v8")));
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ(s->container_version, 8);
+  EXPECT_TRUE(s->lifted);
+  EXPECT_GE(s->streams.size(), 3u);
 }
 
 }  // namespace

@@ -42,8 +42,8 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
       ->capture_default_str()
       ->check(CLI::Range(1.0 / 1024, 1.0));
   sub->add_flag("--no-update", a->no_update,
-                "the plain Butterfly even with one cluster (by default one stream takes the "
-                "lifted Butterfly, whose update step averages each coarser level)");
+                "the plain Butterfly (by default the lifted Butterfly, whose update step "
+                "averages each coarser level, within each patch's stream)");
   sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", a->base_vertices,

@@ -31,11 +31,14 @@ inline constexpr char kContainerMagic[4] = {'S', 'R', 'W', 'V'};
 // codec header adds the tangent weight (f32 at offset 32), in [kMinTangentWeight, 1], and the
 // coefficient streams the tangential pair decision. Version 4: the same layout; the
 // coefficient streams take contexts from same-level neighbours too (docs/codec.md). Version 5:
-// the same layout; the streams code quiet groups of entries (docs/codec.md). Version 6
-// (current): the codec header adds the base mesh's normal refinement (u8 bits, at most
+// the same layout; the streams code quiet groups of entries (docs/codec.md). Version 6: the
+// codec header adds the base mesh's normal refinement (u8 bits, at most
 // kMaxBaseNormalBits, and f32 step, after the tangent weight), and with bits > 0 the base mesh
-// chunk is u32 Draco length, Draco, the refinement.
-inline constexpr uint16_t kContainerVersion = 7;
+// chunk is u32 Draco length, Draco, the refinement. Version 7: the codec header adds the
+// transform (u8: 0 plain, 1 lifted Butterfly), lifted only with one stream. Version 8 (current):
+// the same layout; a lifted file may have several streams, each odd vertex updating only the
+// ends of its edge in its own stream (docs/format.md).
+inline constexpr uint16_t kContainerVersion = 8;
 inline constexpr uint16_t kContainerOldestVersion = 1;
 // Version 2 header: magic, version, flags, chunk count, index bytes, CRC. Index entries: u8
 // type, varint part, varint stream + 2, varint length, u32 CRC (7 to 20 bytes).

@@ -75,6 +75,10 @@ struct LiftingOptions {
   // The lifted (updated) Butterfly: after a level's prediction, each even vertex v gets
   // kUpdateScale / k_v of the coefficient of each of its k_v edges (update_level).
   bool update = false;
+  // With update and a stream per vertex (hierarchy ids; empty: none): an odd vertex updates
+  // only the ends of its edge that are in its own stream, so that streams decoded apart stay
+  // exact (the codec's patches: PatchTransform::vertex_stream). k_v still counts every edge.
+  std::span<const uint32_t> update_streams = {};
 };
 
 // The update step of the lifted Butterfly. Analysis, after level j's coefficients d are made:
@@ -86,9 +90,11 @@ struct LiftingOptions {
 // Butterfly, s = I_fine / (2 I_coarse)); W. Sweldens, "The lifting scheme", 1995.
 inline constexpr double kUpdateScale = 0.75;
 // data[a] += sign * kUpdateScale / k_a * data[m] over the odd vertices m of `level` (which
-// hold their coefficients), sign +1 for analysis, -1 for synthesis. Sequential: even vertices
-// take sums from several rows, always in the same order.
-void update_level(const SrHierarchy& hierarchy, int level, std::span<Vec3d> data, double sign);
+// hold their coefficients), sign +1 for analysis, -1 for synthesis; with `streams`, only where
+// streams[a] == streams[m] (LiftingOptions::update_streams). Sequential: even vertices take
+// sums from several rows, always in the same order.
+void update_level(const SrHierarchy& hierarchy, int level, std::span<Vec3d> data, double sign,
+                  std::span<const uint32_t> streams = {});
 
 // In place, positions -> [base positions | coefficients], levels J..1.
 void analyze(const SrHierarchy& hierarchy, const Stencils& stencils, std::span<Vec3d> data,

@@ -131,14 +131,15 @@ Result<Parsed> parse(const FileLayout& layout, uint64_t max_faces, const std::st
   Parsed p;
   p.model = std::move(model.value());
   p.streams = stream_layouts(p.model.base.hierarchy, p.model.transform);
-  // The update step mixes the details of all streams into their even vertices: an encoder uses
-  // it only when there is one stream (patch-independent decoding stays exact).
-  if (p.model.header.lifted && p.streams.size() > 1)
-    return make_error(
-        ErrorCode::kCorrupt,
-        fmt::format("{}: lifted transform with {} streams (at most one)", name, p.streams.size()));
-  for (size_t s = 0; s < p.streams.size(); ++s) p.slot[p.streams[s].id] = s;
   p.version = layout.view.version;
+  // Before version 8 the update mixed the details of all streams into their even vertices: an
+  // encoder used it only with one stream. Since, each stream updates its own vertices.
+  if (p.model.header.lifted && p.streams.size() > 1 && p.version < 8)
+    return make_error(ErrorCode::kCorrupt,
+                      fmt::format("{}: lifted transform with {} streams in a version {} file (at "
+                                  "most one before version 8)",
+                                  name, p.streams.size(), p.version));
+  for (size_t s = 0; s < p.streams.size(); ++s) p.slot[p.streams[s].id] = s;
   return p;
 }
 
@@ -198,9 +199,10 @@ Result<DecodedPositions> decode_parts(const Parsed& p, const FileLayout& layout,
                                           p.model.header.level_weights.end());
   const std::vector<Vec3d> weights =
       component_weights(level_weights, p.model.header.tangent_weight);
-  out.positions =
-      reconstruct_positions(h, transform, *stencils, p.model.base.base_positions, local.span(),
-                            weights, {.threads = o.threads, .update = p.model.header.lifted});
+  LiftingOptions lifting{.threads = o.threads, .update = p.model.header.lifted};
+  if (lifting.update && streams.size() > 1) lifting.update_streams = transform.vertex_stream;
+  out.positions = reconstruct_positions(h, transform, *stencils, p.model.base.base_positions,
+                                        local.span(), weights, lifting);
   out.seconds.synthesis = seconds_since(t);
 
   for (size_t s = 0; s < streams.size(); ++s) {

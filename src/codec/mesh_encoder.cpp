@@ -132,9 +132,16 @@ class Encoder {
   const SrHierarchy& input_h_;
   std::span<const Vec3d> input_positions_;
   const EncodeOptions& o_;
-  // The lifted transform: wanted with one cluster (one stream, unless the mesh has several
-  // parts), dropped when the segmentation makes more streams.
-  bool lifted_ = o_.lifted && o_.segment.clusters == 1;
+  // The lifted transform (format version 8: with several streams each odd vertex updates only
+  // the ends of its edge in its own stream).
+  bool lifted_ = o_.lifted;
+  // The lifting of this file's transform: the update with the lifted Butterfly, restricted to
+  // each stream when there are several (prepare_patches made them).
+  LiftingOptions lifting() const {
+    LiftingOptions l{.threads = o_.threads, .update = lifted_};
+    if (lifted_ && layouts_.size() > 1) l.update_streams = transform_.vertex_stream;
+    return l;
+  }
   std::vector<Vec3d> lifted_input_;  // base_source() of the lifted transform
 
   EncodedBase base_;
@@ -196,17 +203,6 @@ Status Encoder::prepare_patches() {
   global_detail.assign(target_.begin(), target_.end());
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
   Stencils global = build_stencils(h, Predictor::kButterfly);
-  if (lifted_) {
-    // The lifted analysis' coarse level, what the base is then coded from (the input's vertex
-    // ids): a single patch's transform is the global one.
-    global_detail.assign(target_.begin(), target_.end());
-    analyze(h, global, global_detail, {.threads = o_.threads, .update = true});
-    lifted_input_.assign(input_positions_.begin(), input_positions_.end());
-    for (uint32_t v = 0; v < h.vertex_count[0]; ++v)
-      lifted_input_[base_.source_vertex[v]] = global_detail[v];
-    global_detail.assign(target_.begin(), target_.end());
-    std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
-  }
   analyze(h, global, global_detail, {.threads = o_.threads});
   SegmentOptions so = o_.segment;
   if (so.level < 0) so.level = std::max(levels - 3, 0);
@@ -248,6 +244,15 @@ Status Encoder::prepare_patches() {
       slot_[layout.vertices[k] - first] = static_cast<uint32_t>(offset + k);
     stream_offset_.push_back(offset + layout.vertices.size());
   }
+  if (lifted_) {
+    // The lifted analysis' coarse level, what the base is then coded from (the input's vertex
+    // ids). The segmentation is done with: its memory serves.
+    global_detail.assign(target_.begin(), target_.end());
+    analyze(h, transform_.stencils, global_detail, lifting());
+    lifted_input_.assign(input_positions_.begin(), input_positions_.end());
+    for (uint32_t v = 0; v < h.vertex_count[0]; ++v)
+      lifted_input_[base_.source_vertex[v]] = global_detail[v];
+  }
   seconds_.segment += seconds_since(t);
   return Ok{};
 }
@@ -264,7 +269,7 @@ void Encoder::prepare_coefficients() {
   // on the base vertices, and the analysis starts from the input as it is.
   if (!lifted_)
     std::copy(base_.base_positions.begin(), base_.base_positions.end(), detail_.begin());
-  analyze(h, transform_.stencils, detail_, {.threads = o_.threads, .update = lifted_});
+  analyze(h, transform_.stencils, detail_, lifting());
   weights_.clear();
   for (int j = 1; j <= levels; ++j) {
     const double gain =
@@ -307,7 +312,7 @@ void Encoder::closed_loop() {
         }
         return from_local(f, {deq.x * inverse.x, deq.y * inverse.y, deq.z * inverse.z});
       },
-      {.threads = o_.threads, .update = lifted_});
+      lifting());
   closed_loop_positions_ = true;
 }
 
@@ -426,8 +431,8 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
   // The closed loop's scratch is not needed any more: its memory holds the reconstruction.
   closed_loop_positions_ = false;
   return reconstruct_positions(base_.hierarchy, transform_, transform_.stencils,
-                               base_.base_positions, local, component_weights_,
-                               {.threads = o_.threads, .update = lifted_}, std::move(positions_));
+                               base_.base_positions, local, component_weights_, lifting(),
+                               std::move(positions_));
 }
 
 uint64_t Encoder::fixed_bytes() const {
@@ -587,12 +592,7 @@ Status Encoder::encode_coefficient_streams(BasePrecision precision, uint64_t max
     // from come with the hierarchy (prepare_patches), and then the base is coded again.
     const bool first_lifted = lifted_ && lifted_input_.empty();
     SRWAVE_TRY(prepare_patches());
-    if (lifted_ && layouts_.size() != 1) {
-      lifted_ = false;  // several parts: the plain transform, whose base this is
-      if (!first_lifted) SRWAVE_TRY(prepare_base(precision));
-    } else if (first_lifted) {
-      SRWAVE_TRY(prepare_base(precision));
-    }
+    if (first_lifted) SRWAVE_TRY(prepare_base(precision));
     if (layouts_.empty()) SRWAVE_TRY(prepare_patches());
   }
   prepare_coefficients();

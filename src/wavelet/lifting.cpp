@@ -25,10 +25,11 @@ void lift_level(const SrHierarchy& h, const Stencils& s, int level, std::span<Ve
 void analyze_level(const SrHierarchy& h, const Stencils& s, int level, std::span<Vec3d> data,
                    const LiftingOptions& options) {
   lift_level<true>(h, s, level, data, options);
-  if (options.update) update_level(h, level, data, 1.0);
+  if (options.update) update_level(h, level, data, 1.0, options.update_streams);
 }
 
-void update_level(const SrHierarchy& h, int level, std::span<Vec3d> data, double sign) {
+void update_level(const SrHierarchy& h, int level, std::span<Vec3d> data, double sign,
+                  std::span<const uint32_t> streams) {
   const uint32_t first = h.first_odd(level), n = h.odd_count(level);
   const std::array<uint32_t, 2>* parent = h.parent_edge.data() + (first - h.vertex_count[0]);
   std::vector<double> share(h.vertex_count[level - 1], 0.0);  // edges, then the share
@@ -39,6 +40,16 @@ void update_level(const SrHierarchy& h, int level, std::span<Vec3d> data, double
   for (double& k : share)
     if (k > 0) k = sign * kUpdateScale / k;
   Vec3d* const x = data.data();
+  if (!streams.empty()) {
+    for (uint32_t i = 0; i < n; ++i) {
+      const Vec3d& d = x[first + i];
+      if (d.x == 0 && d.y == 0 && d.z == 0) continue;
+      const uint32_t own = streams[first + i];
+      for (uint32_t end : parent[i])
+        if (streams[end] == own) x[end] += share[end] * d;
+    }
+    return;
+  }
   for (uint32_t i = 0; i < n; ++i) {
     const Vec3d& d = x[first + i];
     if (d.x == 0 && d.y == 0 && d.z == 0) continue;  // most of a low-rate decode
@@ -49,7 +60,7 @@ void update_level(const SrHierarchy& h, int level, std::span<Vec3d> data, double
 
 void synthesize_level(const SrHierarchy& h, const Stencils& s, int level, std::span<Vec3d> data,
                       const LiftingOptions& options) {
-  if (options.update) update_level(h, level, data, -1.0);
+  if (options.update) update_level(h, level, data, -1.0, options.update_streams);
   lift_level<false>(h, s, level, data, options);
 }
 
