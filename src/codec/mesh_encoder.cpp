@@ -150,6 +150,9 @@ class Encoder {
   PatchTransform transform_;
   std::vector<Vec3d> target_;  // SR input in decoder order (exact base)
   std::vector<Vec3d> detail_;  // analysis output (global frame)
+  // detail_ holds the lifted analysis of target_ with transform_ (prepare_patches made it for
+  // the base): prepare_coefficients need not make it again.
+  bool detail_is_lifted_analysis_ = false;
   // Weighted local coefficients in stream order (the streams' entries one after the other), so
   // each stream codes a slice; slot_[v - first odd] is vertex v's entry.
   std::vector<Vec3d> local_;
@@ -199,6 +202,7 @@ Status Encoder::prepare_patches() {
   const int levels = h.levels();
   auto t = Clock::now();
   std::vector<Vec3d>& global_detail = detail_;  // reused by prepare_coefficients
+  detail_is_lifted_analysis_ = false;
   srwave::detail::renew_fresh(global_detail, target_.size());
   global_detail.assign(target_.begin(), target_.end());
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
@@ -252,6 +256,7 @@ Status Encoder::prepare_patches() {
     lifted_input_.assign(input_positions_.begin(), input_positions_.end());
     for (uint32_t v = 0; v < h.vertex_count[0]; ++v)
       lifted_input_[base_.source_vertex[v]] = global_detail[v];
+    detail_is_lifted_analysis_ = true;
   }
   seconds_.segment += seconds_since(t);
   return Ok{};
@@ -263,13 +268,17 @@ void Encoder::prepare_coefficients() {
   const SrHierarchy& h = base_.hierarchy;
   const int levels = h.levels();
   const auto t = Clock::now();
-  srwave::detail::renew_fresh(detail_, target_.size());
-  detail_.assign(target_.begin(), target_.end());
   // With the update step every level's even vertices are averages: the base error cannot stay
-  // on the base vertices, and the analysis starts from the input as it is.
-  if (!lifted_)
-    std::copy(base_.base_positions.begin(), base_.base_positions.end(), detail_.begin());
-  analyze(h, transform_.stencils, detail_, lifting());
+  // on the base vertices, and the analysis starts from the input as it is (the one the base
+  // was coded from, when prepare_patches' is still there).
+  if (!(lifted_ && detail_is_lifted_analysis_)) {
+    srwave::detail::renew_fresh(detail_, target_.size());
+    detail_.assign(target_.begin(), target_.end());
+    if (!lifted_)
+      std::copy(base_.base_positions.begin(), base_.base_positions.end(), detail_.begin());
+    analyze(h, transform_.stencils, detail_, lifting());
+    detail_is_lifted_analysis_ = lifted_;
+  }
   weights_.clear();
   for (int j = 1; j <= levels; ++j) {
     const double gain =
@@ -425,6 +434,7 @@ std::vector<Vec3d> Encoder::reconstruct_cut(const std::vector<uint64_t>& keep) {
     bytes[s] = std::span<const uint8_t>(streams_[s].encoded.bytes).first(keep[s]);
   // The analysis output is not needed any more: its memory holds the decoded coefficients.
   std::vector<Vec3d>& local = detail_;
+  detail_is_lifted_analysis_ = false;
   local.assign(base_.hierarchy.total_vertex_count(), Vec3d{0, 0, 0});
   // Streams written by this encoder always decode.
   (void)decode_streams(layouts_, bytes, {step_, 0.0}, local);
