@@ -57,10 +57,11 @@ struct EncodeOptions {
   // k bits a vertex (docs/codec.md, step 2). -1: automatic, 0 or round(log2(1/τ)) chosen with
   // the Draco bits; 0: none; else k, at most 8.
   int base_normal_bits = -1;
-  // The lifted Butterfly (container version 7): an update step gives every even vertex a share
-  // of its edges' details, so each coarse level is a local average of the finer one rather than
-  // a subsample (docs/wavelet.md). Used when the file has one stream (one cluster): the update
-  // would make a patch's even vertices depend on the neighbouring patch. False: never.
+  // The lifted Butterfly (container version 7 with one stream, 8 with several): an update step
+  // gives every even vertex a share of its edges' details, so each coarse level is a local
+  // average of the finer one rather than a subsample (docs/wavelet.md). With several streams
+  // only the details of a vertex's own stream update it, so patches still decode alone. False:
+  // the plain Butterfly.
   bool lifted = true;
   // Budgets (at most one): the file's size in bytes, or the smallest file whose PSNR against the
   // SR input (vertex RMS, bbox-diagonal peak) reaches target_psnr. None: the whole stream.
@@ -225,7 +226,7 @@ struct FileSummary {
   double tangent_weight = 1;   // 1 in version 2 files
   int base_position_bits = 0;  // Draco's (informative)
   int base_normal_bits = 0;    // normal refinement (version 6; 0: none)
-  bool lifted = false;         // the lifted Butterfly (version 7)
+  bool lifted = false;         // the lifted Butterfly (versions 7 and 8)
   uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0;
   std::vector<StreamSummary> streams;
   struct Part {
