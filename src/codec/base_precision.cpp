@@ -77,7 +77,9 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   // at three rates each it picked the best of 10..16 bits or one within 0.1 dB, docs/codec.md;
   // 1 and 0.5 tried since, docs/rd_settings.md).
   // With the lifted transform the base error spreads even when everything is coded (the
-  // details cannot absorb it: the analysis starts from the input, not from the coded base).
+  // details cannot absorb it: the analysis starts from the input, not from the coded base). Its
+  // gain is the plain one's: the update moves only details, so the lifted synthesis of a coarse
+  // value alone is the plain Butterfly's.
   const double spread_gain = 2 * butterfly_synthesis_gain(h.levels());
   const double kept_gain = lifted ? butterfly_synthesis_gain(h.levels()) : 1.0;
   const double gain = a.keeps_everything(curves) ? kept_gain : spread_gain;

@@ -95,7 +95,7 @@ Captured capture_missed_features(const SrHierarchy& h, const TriMesh& input,
                                  const SurfaceIndex& input_index, const std::vector<Tri>& faces,
                                  std::vector<Vec3d>& x, double min_angle_rad) {
   Captured out;
-  std::vector<uint32_t>& changed = out.changed;
+  std::vector<uint32_t>& changed_faces = out.changed_faces;
   const int finest = h.levels();
   if (finest < 1) return out;
   const uint32_t first = h.first_odd(finest), vertices = h.vertex_count[finest];
@@ -108,7 +108,6 @@ Captured capture_missed_features(const SrHierarchy& h, const TriMesh& input,
     edge[f] = (norm(x[t[1]] - x[t[0]]) + norm(x[t[2]] - x[t[1]]) + norm(x[t[0]] - x[t[2]])) / 3;
   }
   std::vector<uint8_t> moved(vertices, 0), face_changed(faces.size(), 0);
-  std::vector<uint32_t> changed_faces;
   CaptureMove move(faces, around, input, input_index, first, min_angle_rad);
   TriMesh sr;
   sr.triangles = faces;
@@ -160,7 +159,6 @@ Captured capture_missed_features(const SrHierarchy& h, const TriMesh& input,
     if (best == kNoIndex) continue;
     moved[best] = 1;
     ++out.vertices;
-    changed.insert(changed.end(), move.group().begin(), move.group().end());
     for (uint32_t w : move.group())
       for (uint32_t o = around.offset[w]; o < around.offset[w + 1]; ++o)
         if (!face_changed[around.face[o]]) {
@@ -168,8 +166,6 @@ Captured capture_missed_features(const SrHierarchy& h, const TriMesh& input,
           changed_faces.push_back(around.face[o]);
         }
   }
-  std::sort(changed.begin(), changed.end());
-  changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
   return out;
 }
 

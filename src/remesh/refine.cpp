@@ -596,12 +596,9 @@ Refined refine(const RefineInput& in) {
           capture_missed_features(h, *in.input, *in.input_index, faces, x, min_angle_rad);
 
       captured = c.vertices;
-      std::vector<uint8_t> changed(h.vertex_count[j], 0);
-      for (uint32_t v : c.changed) changed[v] = 1;
-      for (uint32_t f = 0; f < faces.size(); ++f) {
+      for (uint32_t f : c.changed_faces) {
         const Tri& t = faces[f];
-        if (changed[t[0]] || changed[t[1]] || changed[t[2]])
-          flip[f] = flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
+        flip[f] = flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
       }
     }
     if (in.input && j == h.levels())

@@ -110,8 +110,8 @@ Refined refine(const RefineInput& in);
 inline constexpr double kCaptureEdges = 0.5;
 inline constexpr size_t kCaptureTries = 8;
 struct Captured {
-  uint32_t vertices = 0;          // moved onto input vertices
-  std::vector<uint32_t> changed;  // those and their neighbours, sorted
+  uint32_t vertices = 0;                // moved onto input vertices
+  std::vector<uint32_t> changed_faces;  // the faces around those and their moved neighbours
 };
 Captured capture_missed_features(const SrHierarchy& h, const TriMesh& input,
                                  const SurfaceIndex& input_index, const std::vector<Tri>& faces,

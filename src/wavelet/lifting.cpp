@@ -40,22 +40,19 @@ void update_level(const SrHierarchy& h, int level, std::span<Vec3d> data, double
   for (double& k : share)
     if (k > 0) k = sign * kUpdateScale / k;
   Vec3d* const x = data.data();
-  if (!streams.empty()) {
+  // updates(i, end): whether odd vertex i updates that end of its edge.
+  auto scatter = [&](auto updates) {
     for (uint32_t i = 0; i < n; ++i) {
       const Vec3d& d = x[first + i];
-      if (d.x == 0 && d.y == 0 && d.z == 0) continue;
-      const uint32_t own = streams[first + i];
+      if (d.x == 0 && d.y == 0 && d.z == 0) continue;  // most of a low-rate decode
       for (uint32_t end : parent[i])
-        if (streams[end] == own) x[end] += share[end] * d;
+        if (updates(i, end)) x[end] += share[end] * d;
     }
-    return;
-  }
-  for (uint32_t i = 0; i < n; ++i) {
-    const Vec3d& d = x[first + i];
-    if (d.x == 0 && d.y == 0 && d.z == 0) continue;  // most of a low-rate decode
-    x[parent[i][0]] += share[parent[i][0]] * d;
-    x[parent[i][1]] += share[parent[i][1]] * d;
-  }
+  };
+  if (streams.empty())
+    scatter([](uint32_t, uint32_t) { return true; });
+  else
+    scatter([&](uint32_t i, uint32_t end) { return streams[end] == streams[first + i]; });
 }
 
 void synthesize_level(const SrHierarchy& h, const Stencils& s, int level, std::span<Vec3d> data,

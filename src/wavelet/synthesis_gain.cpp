@@ -19,22 +19,26 @@ namespace {
 // level above and the limit function is smooth), reached to 1e-6 at L = 6.
 constexpr double kGain[] = {1.0,        2.640625,    10.07763672, 40.164011,
                             160.615435, 642.4510042, 2569.80125};
-constexpr int kGainTableSize = sizeof(kGain) / sizeof(kGain[0]);
+
+// A measured table's gain, extended by the limit ratio 4 past its end.
+template <int kSize>
+double gain_of(const double (&table)[kSize], int later_levels) {
+  if (later_levels < 0) later_levels = 0;
+  if (later_levels < kSize) return table[later_levels];
+  double g = table[kSize - 1];
+  for (int l = kSize; l <= later_levels; ++l) g *= 4.0;
+  return g;
+}
 }  // namespace
 
 double butterfly_synthesis_gain(int later_levels) {
-  if (later_levels <= 0) return 1.0;
-  if (later_levels < kGainTableSize) return kGain[later_levels];
-  double g = kGain[kGainTableSize - 1];
-  for (int l = kGainTableSize; l <= later_levels; ++l) g *= 4.0;
-  return g;
+  return gain_of(kGain, later_levels);
 }
 
 namespace {
 // measure_lifted_synthesis_gains(6), rounded to 10 digits (tests check it).
 constexpr double kLiftedGain[] = {0.8432617188, 2.007102966, 7.540017724, 30.01220084,
                                   120.0077758,  480.0202491, 1920.078197};
-constexpr int kLiftedGainTableSize = sizeof(kLiftedGain) / sizeof(kLiftedGain[0]);
 
 // The energy in the finest mesh of a unit coefficient on an odd vertex of level 2 of a regular
 // torus, after its own level's synthesis and `later_levels` more: the impulse's support stays
@@ -63,11 +67,7 @@ std::vector<double> measure_gains(int later_levels, bool update) {
 }  // namespace
 
 double lifted_synthesis_gain(int later_levels) {
-  if (later_levels < 0) later_levels = 0;
-  if (later_levels < kLiftedGainTableSize) return kLiftedGain[later_levels];
-  double g = kLiftedGain[kLiftedGainTableSize - 1];
-  for (int l = kLiftedGainTableSize; l <= later_levels; ++l) g *= 4.0;
-  return g;
+  return gain_of(kLiftedGain, later_levels);
 }
 
 std::vector<double> measure_lifted_synthesis_gains(int later_levels) {
