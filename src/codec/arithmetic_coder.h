@@ -65,6 +65,18 @@ struct BitModel {
     }
     p0 = adapted(p0, bit, kMaxAdaptShift);
   }
+  // update() for a bit no branch predictor guesses (a sign, a refinement bit): the outcome
+  // picked by a mask, which the compiler cannot turn back into a branch.
+  void update_unpredictable(bool bit) {
+    if (seen < kAdaptSaturated) [[unlikely]] {
+      update_young(bit);
+      return;
+    }
+    const uint32_t p = p0, mask = 0u - static_cast<uint32_t>(bit);
+    const uint32_t after_one = p - (p >> kMaxAdaptShift);
+    const uint32_t after_zero = p + ((kProbabilityOne - p) >> kMaxAdaptShift);
+    p0 = static_cast<uint16_t>((after_one & mask) | (after_zero & ~mask));
+  }
 
  private:
   static uint16_t adapted(uint32_t p, bool bit, int shift) {
@@ -160,6 +172,23 @@ class ArithmeticDecoder {
     model.update(bit);
     return bit;
   }
+  // decode_fast for a decision whose outcome no predictor guesses and that the caller uses as
+  // data, not in a branch (a sign, a refinement bit): the interval and the model move by masks
+  // instead of branches on the bit. The same arithmetic, so the same bits. Measured on this
+  // machine's decoder alone (10 M decisions, 4 models): 7.1 -> 3.3 ns per decision at p = 1/2;
+  // at p = 0.05 the branches win (2.5 against 3.4 ns), so the skewed decisions keep them.
+  [[gnu::always_inline]] static bool decode_fast_unpredictable(uint32_t& range, uint32_t& code,
+                                                               uint64_t& pos, const uint8_t* data,
+                                                               BitModel& model) {
+    const uint32_t bound = (range >> kProbabilityBits) * model.p0;
+    const bool bit = code >= bound;
+    const uint32_t mask = 0u - static_cast<uint32_t>(bit);
+    code -= bound & mask;
+    range = ((range - bound) & mask) | (bound & ~mask);
+    model.update_unpredictable(bit);
+    renormalize(range, code, pos, data);
+    return bit;
+  }
   // decode_fast without a model (probability p0 of a 0).
   [[gnu::always_inline]] static bool decode_fast_with(uint32_t& range, uint32_t& code,
                                                       uint64_t& pos, const uint8_t* data,
@@ -167,14 +196,7 @@ class ArithmeticDecoder {
     const uint32_t bound = (range >> kProbabilityBits) * p0;
     const bool bit = code >= bound;
     narrow(bit, bound, range, code);
-    if (range < (1u << 24)) {
-      range <<= 8;
-      code = (code << 8) | data[pos++];
-      if (range < (1u << 24)) {
-        range <<= 8;
-        code = (code << 8) | data[pos++];
-      }
-    }
+    renormalize(range, code, pos, data);
     return bit;
   }
   // The state decode_fast works on, for a caller that hands it back and forth.
@@ -205,8 +227,21 @@ class ArithmeticDecoder {
       return decode_near_end(p0);
     return decode_fast_with(range_, code_, pos_, data_.data(), p0);
   }
+  // decode_fast's renormalisation: at most two bytes, both known to exist.
+  [[gnu::always_inline]] static void renormalize(uint32_t& range, uint32_t& code, uint64_t& pos,
+                                                 const uint8_t* data) {
+    if (range < (1u << 24)) {
+      range <<= 8;
+      code = (code << 8) | data[pos++];
+      if (range < (1u << 24)) {
+        range <<= 8;
+        code = (code << 8) | data[pos++];
+      }
+    }
+  }
   // The sub-interval of `bit`: [bound, range) for 1, [0, bound) for 0.
-  static void narrow(bool bit, uint32_t bound, uint32_t& range, uint32_t& code) {
+  [[gnu::always_inline]] static void narrow(bool bit, uint32_t bound, uint32_t& range,
+                                            uint32_t& code) {
     if (bit) {
       code -= bound;
       range -= bound;

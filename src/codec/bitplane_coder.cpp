@@ -144,6 +144,10 @@ struct EncoderIo {
     return k;
   }
   template <class Tag>
+  bool code_refinement(BitModel& m, uint32_t idx, int plane, Tag tag) {
+    return code(m, idx, plane, tag);
+  }
+  template <class Tag>
   bool code_sign(BitModel& m, uint32_t idx, Tag) {
     const bool negative = component(idx) < 0;
     coder.encode(negative, m);
@@ -201,6 +205,16 @@ struct DecoderIo {
   [[gnu::always_inline]] bool bit(BitModel& m, Unchecked) {
     return ArithmeticDecoder::decode_fast(range, value, pos, data, m);
   }
+  // bit() for the decisions a predictor cannot guess and the pass uses as data: signs and
+  // refinement bits (ArithmeticDecoder::decode_fast_unpredictable).
+  [[gnu::always_inline]] bool unpredictable_bit(BitModel& m, Checked) {
+    if (pos + 2 <= size) [[likely]]
+      return ArithmeticDecoder::decode_fast_unpredictable(range, value, pos, data, m);
+    return bit(m, Checked{});
+  }
+  [[gnu::always_inline]] bool unpredictable_bit(BitModel& m, Unchecked) {
+    return ArithmeticDecoder::decode_fast_unpredictable(range, value, pos, data, m);
+  }
   template <class Tag>
   [[gnu::always_inline]] bool code(BitModel& m, uint32_t, int, Tag tag) {
     return bit(m, tag);
@@ -229,7 +243,11 @@ struct DecoderIo {
   }
   template <class Tag>
   [[gnu::always_inline]] bool code_sign(BitModel& m, uint32_t, Tag tag) {
-    return bit(m, tag);
+    return unpredictable_bit(m, tag);
+  }
+  template <class Tag>
+  [[gnu::always_inline]] bool code_refinement(BitModel& m, uint32_t, int, Tag tag) {
+    return unpredictable_bit(m, tag);
   }
   // An entry takes at most 8 decisions (the entry's, the tangential pair's, a significance and
   // a sign decision per component) and a decision at most 2 bytes. A quiet group of 8 entries

@@ -12,6 +12,10 @@
 #include <type_traits>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "codec/arithmetic_coder.h"
 #include "hierarchy/fresh_array.h"
 #include "srwave/codec.h"
@@ -169,6 +173,28 @@ inline uint32_t skip_insignificant(const uint8_t* entry_plane, uint32_t i, uint3
   return i;
 }
 
+// The first entry in [i, end) that a refinement pass of `plane` codes bits of: something
+// significant above the plane (entry_plane in (plane, kInsignificant)). Sixteen entries at a
+// time with SSE2: entries that became significant in this plane's own pass sit among the others,
+// and a branch per entry on them would mispredict.
+inline uint32_t skip_unrefined(const uint8_t* entry_plane, uint32_t i, uint32_t end, int plane) {
+  static_assert(kInsignificant == 0xFF);
+  const auto first = static_cast<uint8_t>(plane + 1);
+#if defined(__SSE2__)
+  // ep - first (mod 256) <= kInsignificant - 1 - first, unsigned: min(x, limit) == x.
+  const __m128i offset = _mm_set1_epi8(static_cast<char>(first));
+  const __m128i limit = _mm_set1_epi8(static_cast<char>(kInsignificant - 1 - first));
+  for (; i + 16 <= end; i += 16) {
+    const __m128i x =
+        _mm_sub_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(entry_plane + i)), offset);
+    const int found = _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_min_epu8(x, limit), x));
+    if (found) return i + static_cast<uint32_t>(std::countr_zero(static_cast<unsigned>(found)));
+  }
+#endif
+  while (i < end && (entry_plane[i] < first || entry_plane[i] == kInsignificant)) ++i;
+  return i;
+}
+
 // Whether the kGroupSize entries from g form a quiet group: nothing significant in them, in
 // their parents (or no parent) and in their neighbours. Word reads for the first two (most
 // groups that are not quiet have a significant entry), the parents last. (Evaluating all of it
@@ -217,7 +243,10 @@ struct LocalIo {
   Io& owner;
   Io io;
   explicit LocalIo(Io& o) : owner(o), io(std::move(o)) {}
-  ~LocalIo() { owner = std::move(io); }
+  // Inlined on every path, the unwinding one too: an out-of-line call would take the local's
+  // address, and a local whose address is taken lives in memory (measured: the decoder's
+  // range and code were stored and reloaded around every decision).
+  [[gnu::always_inline]] ~LocalIo() { owner = std::move(io); }
   LocalIo(const LocalIo&) = delete;
   LocalIo& operator=(const LocalIo&) = delete;
 };
@@ -230,9 +259,9 @@ using Checked = std::true_type;
 using Unchecked = std::false_type;
 
 // Significance pass of `plane`. Io provides code(model, index, plane, tag), code_any(model,
-// entry, plane, tag), code_sign(model, index, tag), stopped(), significant(index, plane) and
-// unchecked_entries() (how many entries from here on may be coded unchecked). Returns false with
-// `stop` = the component index where the bit source stopped.
+// entry, plane, tag), code_sign(model, index, tag) (a bit no predictor guesses), stopped(),
+// significant(index, plane) and unchecked_entries() (how many entries from here on may be coded
+// unchecked). Returns false with `stop` = the component index where the bit source stopped.
 template <class Io>
 [[gnu::always_inline]] inline bool significance_pass(Io& source, const PassContext& x, int plane,
                                                      uint32_t& stop) {
@@ -398,8 +427,9 @@ template <class Io>
   return true;
 }
 
-// Refinement pass of `plane`: one bit of every component significant at a higher plane.
-// Io::refined(index, plane) sees each update.
+// Refinement pass of `plane`: one bit of every component significant at a higher plane, by
+// Io::code_refinement (as code(), for bits no predictor guesses). Io::refined(index, plane)
+// sees each update.
 template <class Io>
 [[gnu::always_inline]] inline bool refinement_pass(Io& source, const PassContext& x, int plane,
                                                    uint32_t& stop) {
@@ -410,7 +440,7 @@ template <class Io>
   int32_t* const magnitude = x.state.magnitude;
   Contexts& ctx = x.contexts;
   // Entry i; false when the bit source stopped.
-  auto refine = [&](auto checked, uint32_t i) -> bool {
+  auto refine = [&](auto checked, uint32_t i) __attribute__((always_inline))->bool {
     constexpr bool kChecked = decltype(checked)::value;
     // Nothing significant above this plane (its first component's plane).
     if (entry_plane[i] <= plane) return true;
@@ -419,7 +449,7 @@ template <class Io>
       const uint8_t sp = sig[idx + c];
       if (sp == kInsignificant || sp <= plane) continue;
       BitModel& m = ctx.refinement[c * 2 + (sp == plane + 1)];
-      const bool bit = io.code(m, idx + c, plane, checked);
+      const bool bit = io.code_refinement(m, idx + c, plane, checked);
       if (kChecked && io.stopped()) return stop = idx + c, false;
       const int32_t before = magnitude[idx + c];
       magnitude[idx + c] = before | (int32_t{bit} << plane);
@@ -432,8 +462,8 @@ template <class Io>
     for (uint32_t i = run.begin; i < run.end;) {
       const uint32_t unchecked_end =
           i + static_cast<uint32_t>(std::min<uint64_t>(io.unchecked_entries(), run.end - i));
-      for (i = skip_insignificant(entry_plane, i, unchecked_end); i < unchecked_end;
-           i = skip_insignificant(entry_plane, i + 1, unchecked_end))
+      for (i = skip_unrefined(entry_plane, i, unchecked_end, plane); i < unchecked_end;
+           i = skip_unrefined(entry_plane, i + 1, unchecked_end, plane))
         refine(Unchecked{}, i);
       if (i == run.end) break;
       if (!refine(Checked{}, i)) return false;
