@@ -229,9 +229,22 @@ inline bool quiet_group(const uint8_t* entry_plane, const uint8_t* neighbourhood
                                                  uint8_t vote) {
   const uint32_t* q = x.neighbours + kTreeNeighbours * size_t{i};
   uint8_t* const push = x.state.neighbourhood - 2;  // indexed by 2 (neighbour + 1)
-  for (int k = 0; k < kTreeNeighbours; ++k) {
-    push[2 * q[k]] += first;
-    push[2 * q[k] + 1] += vote;
+  if constexpr (std::endian::native == std::endian::little) {
+    // Both bytes of a neighbour in one 16-bit add: the count (low byte) stays at most
+    // kTreeNeighbours, so it never carries into the vote, which wraps mod 256 as a byte would.
+    static_assert(kTreeNeighbours < 255);
+    const auto pair = static_cast<uint16_t>(first | (vote << 8));
+    for (int k = 0; k < kTreeNeighbours; ++k) {
+      uint16_t w;
+      std::memcpy(&w, push + 2 * size_t{q[k]}, 2);
+      w = static_cast<uint16_t>(w + pair);
+      std::memcpy(push + 2 * size_t{q[k]}, &w, 2);
+    }
+  } else {
+    for (int k = 0; k < kTreeNeighbours; ++k) {
+      push[2 * q[k]] += first;
+      push[2 * q[k] + 1] += vote;
+    }
   }
 }
 

@@ -1,6 +1,8 @@
 // Analysis and synthesis by lifting (the loops: wavelet/lifting.h).
 #include "wavelet/lifting.h"
 
+#include "hierarchy/fresh_array.h"
+
 namespace srwave {
 namespace {
 
@@ -32,7 +34,9 @@ void update_level(const SrHierarchy& h, int level, std::span<Vec3d> data, double
                   std::span<const uint32_t> streams) {
   const uint32_t first = h.first_odd(level), n = h.odd_count(level);
   const std::array<uint32_t, 2>* parent = h.parent_edge.data() + (first - h.vertex_count[0]);
-  std::vector<double> share(h.vertex_count[level - 1], 0.0);  // edges, then the share
+  // Edges, then the share. Fresh memory: a vector's zeros would fault its pages in one by one.
+  const detail::FreshArray<double> shares(h.vertex_count[level - 1]);
+  const std::span<double> share = shares.span();
   for (uint32_t i = 0; i < n; ++i) {
     share[parent[i][0]] += 1;
     share[parent[i][1]] += 1;
