@@ -48,22 +48,21 @@ void CodecFrames::sum_normals(int level, std::span<Vec3d> data, bool zeroed) con
 }
 
 #if defined(__x86_64__)
-// frame_pair_sse2's operations, four lanes wide. The whole region is compiled for AVX (the
-// helpers too: a lambda would not inherit a function's target attribute).
-#pragma GCC push_options
-#pragma GCC target("avx")
+// frame_pair_sse2's operations, four lanes wide, in functions compiled for AVX (GCC and Clang
+// both take the attribute; a lambda would not inherit it, so the helpers are functions).
+#define SRWAVE_AVX __attribute__((target("avx")))
 namespace {
 // Component c of x[id(0)] .. x[id(3)] in lanes 0 .. 3.
 template <class Id>
-__m256d gather_component(const Vec3d* x, Id id, int c) {
+SRWAVE_AVX __m256d gather_component(const Vec3d* x, Id id, int c) {
   return _mm256_set_pd(x[id(3)][c], x[id(2)][c], x[id(1)][c], x[id(0)][c]);
 }
-__m256d dot4(__m256d x0, __m256d y0, __m256d z0, __m256d x1, __m256d y1, __m256d z1) {
+SRWAVE_AVX __m256d dot4(__m256d x0, __m256d y0, __m256d z0, __m256d x1, __m256d y1, __m256d z1) {
   return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0, x1), _mm256_mul_pd(y0, y1)),
                        _mm256_mul_pd(z0, z1));
 }
 // normalized(): a * (1 / |a|) where |a| > 0, else zero.
-void normalize4(__m256d& a, __m256d& b, __m256d& c) {
+SRWAVE_AVX void normalize4(__m256d& a, __m256d& b, __m256d& c) {
   const __m256d len = _mm256_sqrt_pd(dot4(a, b, c, a, b, c));
   const __m256d inv = _mm256_div_pd(_mm256_set1_pd(1.0), len);
   const __m256d keep = _mm256_cmp_pd(len, _mm256_setzero_pd(), _CMP_GT_OQ);
@@ -73,7 +72,8 @@ void normalize4(__m256d& a, __m256d& b, __m256d& c) {
 }
 }  // namespace
 
-bool CodecFrames::frame_quad_avx(uint32_t v, std::span<const Vec3d> data, LocalFrame f[4]) const {
+SRWAVE_AVX bool CodecFrames::frame_quad_avx(uint32_t v, std::span<const Vec3d> data,
+                                            LocalFrame f[4]) const {
   const Vec3d* const x = data.data();
   const std::array<uint32_t, 2>* const parent = &h_.parent(v);
   auto self = [v](int k) { return v + k; };
@@ -106,7 +106,7 @@ bool CodecFrames::frame_quad_avx(uint32_t v, std::span<const Vec3d> data, LocalF
   }
   return true;
 }
-#pragma GCC pop_options
+#undef SRWAVE_AVX
 #endif
 
 }  // namespace srwave::codec
