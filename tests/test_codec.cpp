@@ -75,6 +75,34 @@ TEST(ArithmeticCoder, RoundTripsLongRunsAndRawBits) {
   EXPECT_FALSE(dec.stopped());
 }
 
+// The masked decode (signs, refinement bits) reads the same bits, moves the same models and
+// leaves the same state as the branching one, young models and saturated ones alike.
+TEST(ArithmeticCoder, UnpredictableDecodeEqualsTheBranchingOne) {
+  for (double p : {0.5, 0.2, 0.02}) {
+    std::vector<int> ctx;
+    const std::vector<bool> bits = random_bits(50000, p, 13, &ctx);
+    std::vector<uint8_t> bytes = encode_bits(bits, ctx);
+    bytes.resize(bytes.size() + 2);  // decode_fast reads up to two bytes ahead
+    const ArithmeticDecoder start(bytes);
+    uint32_t range[2] = {start.range(), start.range()}, code[2] = {start.code(), start.code()};
+    uint64_t pos[2] = {start.bytes_read(), start.bytes_read()};
+    std::vector<BitModel> branching(8), masked(8);
+    for (size_t i = 0; i < bits.size(); ++i) {
+      const bool a = ArithmeticDecoder::decode_fast(range[0], code[0], pos[0], bytes.data(),
+                                                    branching[ctx[i]]);
+      const bool b = ArithmeticDecoder::decode_fast_unpredictable(range[1], code[1], pos[1],
+                                                                  bytes.data(), masked[ctx[i]]);
+      ASSERT_EQ(a, bits[i]) << "bit " << i;
+      ASSERT_EQ(b, bits[i]) << "bit " << i;
+      ASSERT_EQ(range[0], range[1]) << "bit " << i;
+      ASSERT_EQ(code[0], code[1]) << "bit " << i;
+      ASSERT_EQ(pos[0], pos[1]) << "bit " << i;
+      ASSERT_EQ(branching[ctx[i]].p0, masked[ctx[i]].p0) << "bit " << i;
+      ASSERT_EQ(branching[ctx[i]].seen, masked[ctx[i]].seen) << "bit " << i;
+    }
+  }
+}
+
 TEST(ArithmeticCoder, EmptyInput) {
   ArithmeticEncoder enc;
   EXPECT_TRUE(enc.finish().empty());
@@ -163,6 +191,30 @@ double squared_error(std::span<const Vec3d> a, std::span<const Vec3d> b) {
   double e = 0;
   for (size_t i = 0; i < a.size(); ++i) e += squared_norm(a[i] - b[i]);
   return e;
+}
+
+// skip_unrefined (sixteen entries at a time with SSE2) finds what a scan entry by entry finds:
+// the next entry with something significant above the plane, at every start and end.
+TEST(BitplaneCoder, SkipUnrefinedFindsTheNextRefinedEntry) {
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<int> plane_of(0, 12), coin(0, 9);
+  for (int trial = 0; trial < 40; ++trial) {
+    std::vector<uint8_t> entry_plane(150);
+    // Mostly insignificant or at or below the plane, some above: runs longer than sixteen.
+    for (uint8_t& e : entry_plane)
+      e = coin(rng) < 6 ? codec::kInsignificant : static_cast<uint8_t>(plane_of(rng));
+    const int plane = trial % 12;
+    auto refined = [&](uint32_t i) {
+      return entry_plane[i] != codec::kInsignificant && entry_plane[i] > plane;
+    };
+    for (uint32_t begin = 0; begin < entry_plane.size(); begin += 7)
+      for (uint32_t end = begin; end <= entry_plane.size(); end += 11) {
+        uint32_t expected = begin;
+        while (expected < end && !refined(expected)) ++expected;
+        ASSERT_EQ(codec::skip_unrefined(entry_plane.data(), begin, end, plane), expected)
+            << "trial " << trial << " [" << begin << ", " << end << ")";
+      }
+  }
 }
 
 TEST(CoefficientTree, ParentsAreOddVerticesOneLevelCoarser) {
