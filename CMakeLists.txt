@@ -25,6 +25,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(JEMALLOC REQUIRED IMPORTED_TARGET jemalloc)
 
 add_compile_options(-Wall -Wextra)
+# No fused multiply-add, whatever -march a user adds: the encoder's closed loop and the decoder
+# must compute every frame and prediction with the same roundings, on every path (the SSE2
+# frame pairs and the scalar frames give the same bits only without contraction).
+add_compile_options(-ffp-contract=off)
 if(SRWAVE_WERROR)
   add_compile_options(-Werror)
 endif()

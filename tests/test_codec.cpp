@@ -82,7 +82,8 @@ TEST(ArithmeticCoder, UnpredictableDecodeEqualsTheBranchingOne) {
     std::vector<int> ctx;
     const std::vector<bool> bits = random_bits(50000, p, 13, &ctx);
     std::vector<uint8_t> bytes = encode_bits(bits, ctx);
-    bytes.resize(bytes.size() + 2);  // decode_fast reads up to two bytes ahead
+    // decode_fast reads the code register's four bytes ahead of the bits decoded so far.
+    bytes.resize(bytes.size() + 4);
     const ArithmeticDecoder start(bytes);
     uint32_t range[2] = {start.range(), start.range()}, code[2] = {start.code(), start.code()};
     uint64_t pos[2] = {start.bytes_read(), start.bytes_read()};

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include "codec/codec_frames.h"
@@ -75,9 +76,10 @@ TEST(CodecSynthesis, SkippingZeroDetailsGivesTheFullSynthesis) {
   EXPECT_EQ(compared, 12);
 }
 
-// frame_quad (four lanes with AVX where the CPU has it) and frame_pair (two with SSE2) give
-// the scalar frame() to the last bit, on every level and at every offset of the four.
-TEST(CodecSynthesis, FourAndTwoLaneFramesEqualTheScalarFrame) {
+// frame_pair (two lanes with SSE2) gives the scalar frame() to the last bit (the sign of a zero
+// too) on every level, at both offsets of a pair, with anchors (PB-SYM) and with degenerate
+// tangents (a normal sum along the parent edge), which take the scalar path.
+TEST(CodecSynthesis, TwoLaneFramesEqualTheScalarFrame) {
   const testing::SrMesh sr = testing::subdivide(shapes::icosahedron(), 4, Predictor::kButterfly);
   const SrHierarchy& h = sr.hierarchy;
   std::vector<uint32_t> face_patch(h.face_count[1]);
@@ -87,32 +89,35 @@ TEST(CodecSynthesis, FourAndTwoLaneFramesEqualTheScalarFrame) {
   // Positions with a ripple, so normals and edges are not all alike.
   std::vector<Vec3d> data = sr.positions;
   for (size_t v = 0; v < data.size(); ++v) data[v] *= 1 + 0.05 * std::sin(0.7 * double(v));
-  CodecFrames quad_frames(h, *t), pair_frames(h, *t), scalar_frames(h, *t);
-  size_t compared = 0;
+  CodecFrames pair_frames(h, *t), scalar_frames(h, *t);
+  auto same = [](const LocalFrame& a, const LocalFrame& b) {
+    return std::memcmp(&a, &b, sizeof(LocalFrame)) == 0;
+  };
+  size_t compared = 0, degenerate = 0;
   for (int j = 1; j <= h.levels(); ++j) {
     std::vector<Vec3d> sums = data;
-    quad_frames.sum_normals(j, sums);
+    pair_frames.sum_normals(j, sums);
     const uint32_t first = h.first_odd(j), n = h.odd_count(j);
-    // Each object records the anchors' normals at level c + 1 as a decoder does: every frame.
+    for (uint32_t i = 0; i < n; i += 13) {  // a normal along the parent edge: no tangent
+      const auto& [a, b] = h.parent(first + i);
+      sums[first + i] = sums[b] - sums[a];
+      ++degenerate;
+    }
+    // Both objects record the anchors' normals at level c + 1 as a decoder does: every frame.
     std::vector<LocalFrame> scalar(n);
     for (uint32_t i = 0; i < n; ++i) {
       scalar[i] = scalar_frames.frame(j, first + i, sums);
-      quad_frames.frame(j, first + i, sums);
       pair_frames.frame(j, first + i, sums);
     }
-    auto same = [](const LocalFrame& a, const LocalFrame& b) {
-      return a.normal == b.normal && a.tangent == b.tangent && a.bitangent == b.bitangent;
-    };
-    for (uint32_t i = 0; i + 4 <= n; i += 3) {  // every offset modulo 4
-      LocalFrame f[4];
-      quad_frames.frame_quad(j, first + i, sums, f);
-      for (int k = 0; k < 4; ++k) EXPECT_TRUE(same(f[k], scalar[i + k])) << j << " " << i + k;
+    for (uint32_t i = 0; i + 2 <= n; ++i) {
+      LocalFrame f[2];
       pair_frames.frame_pair(j, first + i, sums, f);
       for (int k = 0; k < 2; ++k) EXPECT_TRUE(same(f[k], scalar[i + k])) << j << " " << i + k;
-      compared += 4;
+      compared += 2;
     }
   }
   EXPECT_GT(compared, 1000u);
+  EXPECT_GT(degenerate, 50u);
 }
 
 }  // namespace

@@ -253,7 +253,7 @@ struct DecoderIo {
   // a sign decision per component) and a decision at most 2 bytes. A quiet group of 8 entries
   // takes at most 67 (its own 4, then at most 7 + 7 * 8 of its entries): 9 per entry covers
   // both. Entries whose bytes are all there, counted from here on, decode with decode_fast
-  // alone (pos + 2 <= size before each decision).
+  // and decode_fast_unpredictable alone (pos + 2 <= size before each decision).
   static constexpr uint64_t kEntryBytes = 9 * 2;
   uint64_t unchecked_entries() const { return pos < size ? (size - pos) / kEntryBytes : 0; }
   bool stopped() const { return stop; }

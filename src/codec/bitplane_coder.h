@@ -230,8 +230,10 @@ inline bool quiet_group(const uint8_t* entry_plane, const uint8_t* neighbourhood
   const uint32_t* q = x.neighbours + kTreeNeighbours * size_t{i};
   uint8_t* const push = x.state.neighbourhood - 2;  // indexed by 2 (neighbour + 1)
   if constexpr (std::endian::native == std::endian::little) {
-    // Both bytes of a neighbour in one 16-bit add: the count (low byte) stays at most
-    // kTreeNeighbours, so it never carries into the vote, which wraps mod 256 as a byte would.
+    // Both bytes of a neighbour in one 16-bit add: a real entry's count (low byte) stays at
+    // most kTreeNeighbours (each neighbour pushes `first` once), so it never carries into the
+    // vote, which wraps mod 256 as a byte would. The guard entry's count may carry, into its own
+    // vote, which nothing reads.
     static_assert(kTreeNeighbours < 255);
     const auto pair = static_cast<uint16_t>(first | (vote << 8));
     for (int k = 0; k < kTreeNeighbours; ++k) {

@@ -107,31 +107,8 @@ class CodecFrames {
     f[0] = frame(level, v, data);
     f[1] = frame(level, v + 1, data);
   }
-  // frame() of v .. v + 3 into f[0..3]: four lanes with AVX where the CPU has it and none of
-  // the four takes an anchor's normal, records one or has a degenerate tangent (the same
-  // operations per lane as the scalar frame, so the same bits: no fused multiply-add), else
-  // two frame_pair calls. Twice the square roots and divisions per instruction of SSE2.
-  void frame_quad(int level, uint32_t v, std::span<const Vec3d> data, LocalFrame f[4]) {
-#if defined(__x86_64__)
-    if (has_avx_ && level != c_ + 1 &&
-        (level < c_ + 2 || !anchor_.size() || !any_anchor(v - h_.first_odd(c_ + 2))) &&
-        frame_quad_avx(v, data, f))
-      return;
-#endif
-    frame_pair(level, v, data, f);
-    frame_pair(level, v + 2, data, f + 2);
-  }
 
  private:
-#if defined(__x86_64__)
-  bool any_anchor(uint32_t k) const {
-    return (anchor_[k] | anchor_[k + 1] | anchor_[k + 2] | anchor_[k + 3]) != 0;
-  }
-  // Lanes: v .. v + 3. False (nothing written) if a tangent is degenerate. codec_frames.cpp,
-  // compiled for AVX; called only where the CPU has it.
-  bool frame_quad_avx(uint32_t v, std::span<const Vec3d> data, LocalFrame f[4]) const;
-  bool has_avx_ = false;
-#endif
 #if defined(__SSE2__)
   // Lanes: v, v + 1. False (nothing written) if a tangent is degenerate.
   bool frame_pair_sse2(uint32_t v, std::span<const Vec3d> data, LocalFrame f[2]) const {
@@ -229,29 +206,22 @@ void reconstruct_levels(const SrHierarchy& h, const Stencils& stencils, CodecFra
       };
       // Whether row i needs its frame.
       auto framed = [&](uint32_t i) { return all_frames || (any && nonzero.vertex(first + i)); };
-      // The block's frames first, then its details: one frame is a chain of two square roots
-      // and two divisions, and frames made back to back overlap their chains. Raw storage: a
-      // LocalFrame array would be zeroed (C++20 creates the frames as they are written).
-      alignas(LocalFrame) unsigned char frame_bytes[sizeof(LocalFrame) * kRowBlock];
-      LocalFrame* const block_frames = reinterpret_cast<LocalFrame*>(frame_bytes);
-      bool has_frame[kRowBlock];
       uint32_t i = begin;
-      for (; i + 4 <= end; i += 4) {
-        const uint32_t r = i - begin;
-        const bool any4 = framed(i) || framed(i + 1) || framed(i + 2) || framed(i + 3);
-        std::fill_n(has_frame + r, 4, any4);
-        if (any4) frames.frame_quad(j, first + i, data, block_frames + r);
+      for (LocalFrame f[2]; i + 2 <= end; i += 2) {
+        if (!framed(i) && !framed(i + 1)) {
+          keep_zero(i);
+          keep_zero(i + 1);
+          continue;
+        }
+        frames.frame_pair(j, first + i, data, f);
+        keep(i, f[0]);
+        keep(i + 1, f[1]);
       }
-      for (; i < end; ++i) {
-        const uint32_t r = i - begin;
-        has_frame[r] = framed(i);
-        if (has_frame[r]) block_frames[r] = frames.frame(j, first + i, data);
-      }
-      for (uint32_t k = begin; k < end; ++k) {
-        if (has_frame[k - begin])
-          keep(k, block_frames[k - begin]);
+      if (i < end) {
+        if (framed(i))
+          keep(i, frames.frame(j, first + i, data));
         else
-          keep_zero(k);
+          keep_zero(i);
       }
       if (lifting.update) {  // the level's details first: they update its even vertices
         for (uint32_t r = begin; r < end; ++r) {
