@@ -40,9 +40,11 @@
 #include <cstdio>
 #include <map>
 #include <optional>
+#include <random>
 #include <string>
 
 #include "bench_mesh.h"
+#include "codec/arithmetic_coder.h"
 #include "srwave/codec.h"
 #include "srwave/draco_mesh.h"
 #include "srwave/hierarchy.h"
@@ -141,6 +143,40 @@ void BM_DecodeHalfPrefix(benchmark::State& state) {
   set_counters(state, f);
 }
 BENCHMARK(BM_DecodeHalfPrefix)->Unit(benchmark::kMillisecond);
+
+// ---- The arithmetic decoder alone: its branching and its masked path ----
+
+// 10 M random bits with P(1) = range(0) / 1000 over four models, decoded by decode_fast
+// (range(1) = 0) or decode_fast_unpredictable (1): the cost of a decision whose outcome the
+// branch predictor cannot guess (docs/codec.md, "Two decoding paths, the same bits").
+void BM_DecodeBits(benchmark::State& state) {
+  using codec::ArithmeticDecoder;
+  const double p1 = static_cast<double>(state.range(0)) / 1000;
+  const bool masked = state.range(1) != 0;
+  constexpr size_t kBits = 10'000'000;
+  std::mt19937 rng(1);
+  std::bernoulli_distribution coin(p1);
+  codec::ArithmeticEncoder encoder;
+  codec::BitModel models[4];
+  for (size_t i = 0; i < kBits; ++i) encoder.encode(coin(rng), models[i & 3]);
+  std::vector<uint8_t> bytes = encoder.finish();
+  bytes.resize(bytes.size() + 4);  // the code register reads ahead
+  for (auto _ : state) {
+    const ArithmeticDecoder start(bytes);
+    uint32_t range = start.range(), code = start.code();
+    uint64_t pos = start.bytes_read();
+    codec::BitModel m[4];
+    uint64_t ones = 0;
+    for (size_t i = 0; i < kBits; ++i)
+      ones += masked ? ArithmeticDecoder::decode_fast_unpredictable(range, code, pos, bytes.data(),
+                                                                    m[i & 3])
+                     : ArithmeticDecoder::decode_fast(range, code, pos, bytes.data(), m[i & 3]);
+    benchmark::DoNotOptimize(ones);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * kBits));
+  state.SetLabel(masked ? "masked" : "branching");
+}
+BENCHMARK(BM_DecodeBits)->ArgsProduct({{500, 250, 50}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 // ---- The whole mesh codec, one thread ----
 

@@ -48,13 +48,18 @@ std::vector<Vec3d> sparse_details(const SrHierarchy& h, double density, int empt
   return local;
 }
 
+// A PB-SYM transform of two patches at level 1: face f in patch 0 when f % period < share.
+Result<PatchTransform> two_patch_transform(const SrHierarchy& h, size_t period, size_t share) {
+  std::vector<uint32_t> face_patch(h.face_count[1]);
+  for (size_t f = 0; f < face_patch.size(); ++f) face_patch[f] = f % period < share ? 0 : 1;
+  return build_patch_transform(h, 1, face_patch, BorderRule::kPBSym);
+}
+
 TEST(CodecSynthesis, SkippingZeroDetailsGivesTheFullSynthesis) {
   const testing::SrMesh sr = testing::subdivide(shapes::icosahedron(), 4, Predictor::kLazy);
   const SrHierarchy& h = sr.hierarchy;
   // Two patches at level 1 (PB-SYM: border vertices take their anchors' normals).
-  std::vector<uint32_t> face_patch(h.face_count[1]);
-  for (size_t f = 0; f < face_patch.size(); ++f) face_patch[f] = f % 7 < 3 ? 0 : 1;
-  auto t = build_patch_transform(h, 1, face_patch, BorderRule::kPBSym);
+  auto t = two_patch_transform(h, 7, 3);
   ASSERT_TRUE(t.ok()) << t.error().message;
   const std::vector<Vec3d> base(sr.positions.begin(), sr.positions.begin() + h.vertex_count[0]);
   const std::vector<double> level_weights = {4.0, 2.0, 1.5, 1.0};
@@ -82,9 +87,7 @@ TEST(CodecSynthesis, SkippingZeroDetailsGivesTheFullSynthesis) {
 TEST(CodecSynthesis, TwoLaneFramesEqualTheScalarFrame) {
   const testing::SrMesh sr = testing::subdivide(shapes::icosahedron(), 4, Predictor::kButterfly);
   const SrHierarchy& h = sr.hierarchy;
-  std::vector<uint32_t> face_patch(h.face_count[1]);
-  for (size_t f = 0; f < face_patch.size(); ++f) face_patch[f] = f % 5 < 2 ? 0 : 1;
-  auto t = build_patch_transform(h, 1, face_patch, BorderRule::kPBSym);
+  auto t = two_patch_transform(h, 5, 2);
   ASSERT_TRUE(t.ok()) << t.error().message;
   // Positions with a ripple, so normals and edges are not all alike.
   std::vector<Vec3d> data = sr.positions;

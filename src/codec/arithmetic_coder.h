@@ -72,17 +72,21 @@ struct BitModel {
       update_young(bit);
       return;
     }
-    const uint32_t p = p0, mask = 0u - static_cast<uint32_t>(bit);
-    const uint32_t after_one = p - (p >> kMaxAdaptShift);
-    const uint32_t after_zero = p + ((kProbabilityOne - p) >> kMaxAdaptShift);
-    p0 = static_cast<uint16_t>((after_one & mask) | (after_zero & ~mask));
+    const Outcomes o = outcomes(p0, kMaxAdaptShift);
+    const uint32_t mask = 0u - static_cast<uint32_t>(bit);
+    p0 = static_cast<uint16_t>((o.after_one & mask) | (o.after_zero & ~mask));
   }
 
  private:
+  struct Outcomes {
+    uint32_t after_zero, after_one;
+  };
+  static Outcomes outcomes(uint32_t p, int shift) {
+    return {p + ((kProbabilityOne - p) >> shift), p - (p >> shift)};
+  }
   static uint16_t adapted(uint32_t p, bool bit, int shift) {
-    const uint32_t after_one = p - (p >> shift);
-    const uint32_t after_zero = p + ((kProbabilityOne - p) >> shift);
-    return static_cast<uint16_t>(bit ? after_one : after_zero);
+    const Outcomes o = outcomes(p, shift);
+    return static_cast<uint16_t>(bit ? o.after_one : o.after_zero);
   }
   [[gnu::noinline]] void update_young(bool bit) {
     p0 = adapted(p0, bit, kAdaptShift[seen]);
@@ -174,9 +178,9 @@ class ArithmeticDecoder {
   }
   // decode_fast for a decision whose outcome no predictor guesses and that the caller uses as
   // data, not in a branch (a sign, a refinement bit): the interval and the model move by masks
-  // instead of branches on the bit. The same arithmetic, so the same bits. Measured on this
-  // machine's decoder alone (10 M decisions, 4 models): 7.1 -> 3.3 ns per decision at p = 1/2;
-  // at p = 0.05 the branches win (2.5 against 3.4 ns), so the skewed decisions keep them.
+  // instead of branches on the bit. The same arithmetic, so the same bits. bench_codec's
+  // BM_DecodeBits: 7.1 -> 3.4 ns per decision at p = 1/2; at p = 0.05 the branches win (2.8
+  // against 3.4 ns), so the skewed decisions keep them.
   [[gnu::always_inline]] static bool decode_fast_unpredictable(uint32_t& range, uint32_t& code,
                                                                uint64_t& pos, const uint8_t* data,
                                                                BitModel& model) {
