@@ -3,7 +3,8 @@
 // Mesh: the CGAL sample fandisk (6475 vertices, valences 3..10) refined 4 times: 1.66M vertices,
 // 3.3M faces, 1.65M odd vertices. Peer in the same process: CGAL's Loop subdivision
 // (Subdivision_method_3 on a Surface_mesh) for the same 1:4 refinement, against srwave's
-// subdivide (hierarchy + stencils + synthesis).
+// subdivide (hierarchy + stencils + synthesis). The stencil and patch transform builds run on 1
+// and 2 threads (the encoder and the decoder's parse build them in their task arena).
 //
 //   ./build/bench/bench_wavelet --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -11,6 +12,8 @@
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/subdivision_method_3.h>
+
+#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <numeric>
@@ -20,6 +23,7 @@
 #include "shapes.h"
 #include "srwave/hierarchy.h"
 #include "srwave/mesh_io.h"
+#include "srwave/patch.h"
 #include "srwave/wavelet.h"
 
 namespace {
@@ -109,12 +113,34 @@ BENCHMARK(BM_Synthesize)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// Argument: threads. A level's rows are built in chunks on the threads (the same table).
 void BM_BuildButterflyStencils(benchmark::State& state) {
   const Fixture& f = fixture();
-  for (auto _ : state) benchmark::DoNotOptimize(build_stencils(f.hierarchy, Predictor::kButterfly));
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  for (auto _ : state)
+    arena.execute(
+        [&] { benchmark::DoNotOptimize(build_stencils(f.hierarchy, Predictor::kButterfly)); });
   set_counters(state, f);
 }
-BENCHMARK(BM_BuildButterflyStencils)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BuildButterflyStencils)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The patch transform a decoder builds (PB-SYM, two patches split at x = 0 on level 1).
+// Argument: threads.
+void BM_BuildPatchTransform(benchmark::State& state) {
+  const Fixture& f = fixture();
+  std::vector<uint32_t> labels;
+  for (const Tri& t : level_triangles(f.hierarchy, 1))
+    labels.push_back(f.positions[t[0]].x + f.positions[t[1]].x + f.positions[t[2]].x > 0);
+  tbb::task_arena arena(static_cast<int>(state.range(0)));
+  for (auto _ : state)
+    arena.execute([&] {
+      auto t = build_patch_transform(f.hierarchy, 1, labels, BorderRule::kPBSym);
+      if (!t) state.SkipWithError(t.error().message.c_str());
+      benchmark::DoNotOptimize(t);
+    });
+  set_counters(state, f);
+}
+BENCHMARK(BM_BuildPatchTransform)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_DetectHierarchy(benchmark::State& state) {
   const Fixture& f = fixture();

@@ -1,8 +1,11 @@
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <map>
 #include <set>
 
+#include "patch/patch_transform.h"
 #include "sr_test_util.h"
 #include "srwave/patch.h"
 
@@ -63,6 +66,101 @@ TEST(PatchTransform, NoPBUsesTheGlobalStencils) {
   const Stencils global = build_stencils(sr.hierarchy, Predictor::kButterfly);
   for (uint32_t v = sr.hierarchy.base_vertex_count(); v < sr.hierarchy.total_vertex_count(); ++v)
     EXPECT_EQ(t->stencils.stencil_of(sr.hierarchy, v), global.stencil_of(sr.hierarchy, v));
+}
+
+// Two tables equal member by member: the shapes (ids included), weights and rows.
+void expect_same_stencils(const Stencils& a, const Stencils& b, const std::string& what) {
+  ASSERT_EQ(a.shapes.size(), b.shapes.size()) << what;
+  for (size_t k = 0; k < a.shapes.size(); ++k) {
+    EXPECT_EQ(a.shapes[k].wa, b.shapes[k].wa) << what;
+    EXPECT_EQ(a.shapes[k].wb, b.shapes[k].wb) << what;
+    EXPECT_EQ(a.shapes[k].first_weight, b.shapes[k].first_weight) << what;
+    EXPECT_EQ(a.shapes[k].count, b.shapes[k].count) << what;
+    EXPECT_EQ(a.shapes[k].kind, b.shapes[k].kind) << what;
+  }
+  EXPECT_EQ(a.weights, b.weights) << what;
+  ASSERT_EQ(a.levels.size(), b.levels.size()) << what;
+  for (size_t j = 0; j < a.levels.size(); ++j) {
+    EXPECT_EQ(a.levels[j].row_start, b.levels[j].row_start) << what << " level " << j + 1;
+    EXPECT_EQ(a.levels[j].row_shape, b.levels[j].row_shape) << what << " level " << j + 1;
+    EXPECT_EQ(a.levels[j].extra_ids, b.levels[j].extra_ids) << what << " level " << j + 1;
+  }
+}
+
+// The finest levels' rows are built in chunks on the arena's threads (more than 32768 rows per
+// chunk): the tables must be the single pass's, whatever the thread count. A torus (closed) and
+// a grid (open: chunks may start at boundary halfedges), patches on level 1.
+TEST(PatchTransform, TablesDoNotDependOnTheThreadCount) {
+  const std::pair<const char*, TriMesh> bases[] = {{"torus", shapes::torus(32, 24)},
+                                                   {"grid", shapes::plane_grid(40, 30)}};
+  for (const auto& [name, base] : bases) {
+    SrMesh sr = testing::subdivide(base, 4, Predictor::kLazy);
+    ASSERT_GT(sr.hierarchy.odd_count(4), 4u * 32768) << name;
+    const auto labels = slab_labels(sr, 1, {-0.2, 0.3});
+    auto in_threads = [](int threads, auto&& f) { return tbb::task_arena(threads).execute(f); };
+    const Stencils one =
+        in_threads(1, [&] { return build_stencils(sr.hierarchy, Predictor::kButterfly); });
+    for (int threads : {2, 3, 4}) {
+      const Stencils many =
+          in_threads(threads, [&] { return build_stencils(sr.hierarchy, Predictor::kButterfly); });
+      expect_same_stencils(one, many, fmt::format("{} global, {} threads", name, threads));
+    }
+    for (BorderRule rule : {BorderRule::kNoPB, BorderRule::kPB, BorderRule::kPBSym}) {
+      auto build = [&] { return build_patch_transform(sr.hierarchy, 1, labels, rule); };
+      const auto single = in_threads(1, build);
+      ASSERT_TRUE(single.ok());
+      EXPECT_GT(single->border_vertex_count(), 0u);
+      for (int threads : {2, 3}) {
+        const auto chunked = in_threads(threads, build);
+        ASSERT_TRUE(chunked.ok());
+        const std::string what =
+            fmt::format("{} {}, {} threads", name, border_rule_name(rule), threads);
+        expect_same_stencils(single->stencils, chunked->stencils, what);
+        EXPECT_EQ(single->vertex_stream, chunked->vertex_stream) << what;
+      }
+    }
+  }
+}
+
+// One patch has no borders: its rows are the whole mesh's. build_patch_transform's shortcut
+// for one patch and single_patch_transform (the global table taken over) both equal the general
+// path, which all faces in patch 1 (patch 0 empty) take, but for the patch id in the streams.
+TEST(PatchTransform, OnePatchHasTheGlobalRows) {
+  const std::pair<const char*, TriMesh> bases[] = {{"torus", shapes::torus(8, 6)},
+                                                   {"grid", shapes::plane_grid(5, 4)},
+                                                   {"genus two", shapes::genus_two(2)}};
+  for (const auto& [name, base] : bases) {
+    SrMesh sr = testing::subdivide(base, 3, Predictor::kLazy);
+    for (int level : {0, 1})
+      for (BorderRule rule : {BorderRule::kNoPB, BorderRule::kPB, BorderRule::kPBSym}) {
+        const std::string what = fmt::format("{} level {} {}", name, level, border_rule_name(rule));
+        const std::vector<uint32_t> zeros(sr.hierarchy.face_count[level], 0);
+        const std::vector<uint32_t> ones(sr.hierarchy.face_count[level], 1);
+        auto general = build_patch_transform(sr.hierarchy, level, ones, rule);
+        auto shortcut = build_patch_transform(sr.hierarchy, level, zeros, rule);
+        auto taken = single_patch_transform(sr.hierarchy, level, rule,
+                                            build_stencils(sr.hierarchy, Predictor::kButterfly));
+        ASSERT_TRUE(general.ok() && shortcut.ok() && taken.ok()) << what;
+        std::vector<uint32_t> streams = general->vertex_stream;
+        for (uint32_t& s : streams)
+          if (s == 1) s = 0;
+        EXPECT_EQ(std::count(general->vertex_stream.begin(), general->vertex_stream.end(), 1u),
+                  sr.hierarchy.total_vertex_count() - sr.hierarchy.vertex_count[level])
+            << what;
+        for (const PatchTransform* t : {&*shortcut, &*taken}) {
+          expect_same_stencils(general->stencils, t->stencils, what);
+          EXPECT_EQ(t->vertex_stream, streams) << what;
+          EXPECT_EQ(t->patch_count, 1u) << what;
+          EXPECT_EQ(t->face_patch.size(), general->face_patch.size()) << what;
+          for (size_t j = 0; j < t->face_patch.size(); ++j)
+            EXPECT_EQ(t->face_patch[j].size(), general->face_patch[j].size()) << what;
+        }
+      }
+  }
+  SrMesh sr = testing::subdivide(shapes::torus(8, 6), 3, Predictor::kLazy);
+  EXPECT_FALSE(single_patch_transform(sr.hierarchy, 1, BorderRule::kPBSym,
+                                      build_stencils(sr.hierarchy, Predictor::kLazy))
+                   .ok());
 }
 
 TEST(PatchTransform, OwnershipIsAPartition) {

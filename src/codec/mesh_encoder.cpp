@@ -232,9 +232,13 @@ Status Encoder::prepare_patches() {
   if (segmentation_.patch_count() > kMaxPatches)
     return make_error(ErrorCode::kLimit, fmt::format("{} patches exceed the limit of {}",
                                                      segmentation_.patch_count(), kMaxPatches));
-  // The transform's table is about as large as the global one: it takes over its memory.
-  auto transform = build_patch_transform(h, segmentation_.level, segmentation_.face_patch,
-                                         o_.border, std::move(global));
+  // One patch: the global table is the transform's. Else the transform's table, about as large
+  // as the global one, takes over its memory.
+  auto transform =
+      segmentation_.patch_count() == 1
+          ? single_patch_transform(h, segmentation_.level, o_.border, std::move(global))
+          : build_patch_transform(h, segmentation_.level, segmentation_.face_patch, o_.border,
+                                  std::move(global));
   if (!transform) return transform.error();
   transform_ = std::move(transform.value());
   layouts_ = stream_layouts(h, transform_);

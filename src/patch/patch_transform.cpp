@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include <array>
+
 #include "hierarchy/fresh_array.h"
 #include "patch/patch_transform.h"
 #include "wavelet/stencil_rules.h"
@@ -173,9 +175,12 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
   return build_patch_transform(h, level, face_patch, rule, Stencils{});
 }
 
-Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
-                                             std::span<const uint32_t> face_patch, BorderRule rule,
-                                             Stencils&& scratch) {
+namespace {
+
+// A transform's labels and streams before its rows: every face's patch from `level` on, and
+// every vertex in the global stream (the rows give the odd vertices of levels > c theirs).
+Result<PatchTransform> unfilled_transform(const SrHierarchy& h, int level,
+                                          std::span<const uint32_t> face_patch, BorderRule rule) {
   const int J = h.levels();
   if (level < 0 || level > J)
     return make_error(ErrorCode::kInvalidArgument,
@@ -198,6 +203,46 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
     for (size_t f = 0; f < t.face_patch[j].size(); ++f)
       std::fill_n(fine.begin() + 4 * f, 4, t.face_patch[j][f]);
   }
+  return t;
+}
+
+// One patch: every odd vertex of the levels > c is in it.
+void one_patch_streams(const SrHierarchy& h, PatchTransform& t) {
+  std::fill(t.vertex_stream.begin() + h.vertex_count[t.level], t.vertex_stream.end(), 0u);
+}
+
+}  // namespace
+
+Result<PatchTransform> single_patch_transform(const SrHierarchy& h, int level, BorderRule rule,
+                                              Stencils&& global) {
+  if (global.predictor != Predictor::kButterfly || global.levels.size() != size_t(h.levels()))
+    return make_error(ErrorCode::kInvalidArgument,
+                      "single_patch_transform: not a Butterfly table of this hierarchy");
+  for (int j = 1; j <= h.levels(); ++j)
+    if (global.levels[j - 1].row_shape.size() != h.odd_count(j))
+      return make_error(ErrorCode::kInvalidArgument,
+                        "single_patch_transform: not a Butterfly table of this hierarchy");
+  if (level < 0 || level > h.levels())
+    return make_error(ErrorCode::kInvalidArgument,
+                      fmt::format("patch level {} outside [0, {}]", level, h.levels()));
+  const std::vector<uint32_t> labels(h.face_count[level], 0);
+  auto t = unfilled_transform(h, level, labels, rule);
+  if (!t) return t.error();
+  one_patch_streams(h, *t);
+  t->stencils = std::move(global);
+  return t;
+}
+
+Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
+                                             std::span<const uint32_t> face_patch, BorderRule rule,
+                                             Stencils&& scratch) {
+  const int J = h.levels();
+  auto unfilled = unfilled_transform(h, level, face_patch, rule);
+  if (!unfilled) return unfilled.error();
+  PatchTransform& t = *unfilled;
+  // One patch has no borders, and on the mesh boundary every rule takes the patch as an open
+  // surface, which is the whole mesh: every row is the whole mesh's.
+  const bool one_patch = t.patch_count == 1;
 
   Stencils& s = t.stencils;
   // Only the scratch table's memory is kept (already faulted in): the rows start empty, so the
@@ -216,79 +261,80 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
     l.extra_ids.clear();
   }
   detail::StencilWriter writer(s);
-  Rule r;
   for_each_level(h, J - 1, [&](int j, const Connectivity& c) {
-    LevelStencils& out = s.levels[j];
-    detail::StencilWriter::reserve(out, out.odd_count);
+    LevelStencils& level_rows = s.levels[j];
+    detail::StencilWriter::reserve(level_rows, level_rows.odd_count);
     const RegionView global(c, Region{});
     const std::vector<uint8_t> degree = detail::vertex_degrees(c);
-    // butterfly_rule on the whole mesh, with the regular case (nearly every edge) taken from
-    // the per-vertex degrees instead of fan walks: the same rule.
-    auto global_rule = [&](uint32_t he) {
-      if (detail::regular_edge(c, degree, he))
-        detail::regular_rule(c, he, r);
-      else
-        detail::butterfly_rule(global, he, r);
-    };
-    const bool patched = j >= level;
+    const bool patched = j >= level && !one_patch;
     std::vector<uint32_t> vertex_patch;
     if (patched) vertex_patch = vertex_patches(c, t.face_patch[j]);
     const LevelContext ctx{c, t.face_patch[j], vertex_patch};
-    const std::vector<uint32_t>& edge_vertex = h.edge_vertex[j];
     const uint32_t* const patch_of = t.face_patch[j].data();
-    // The usual row in one step: a regular edge whose 8-point rule the border rule keeps (every
-    // rule but a border's or a ghost's): what the general path below writes for it.
-    uint32_t ids[6];
-    auto fast_row = [&](uint32_t he, uint32_t v) {
-      if (!detail::regular_points(c, degree, he, ids)) return false;
-      if (patched) {
-        const uint32_t p = patch_of[he / 3];
-        if (patch_of[c.twin[he] / 3] != p) return false;  // a border edge
-        if (rule == BorderRule::kPB &&
-            (vertex_patch[c.source(he)] != p || vertex_patch[c.target(he)] != p))
-          return false;
-        if (rule == BorderRule::kPBSym)
-          for (uint32_t x : ids)
-            if (!ctx.available(x, p)) return false;
-        t.vertex_stream[v] = p;
-      }
-      detail::StencilWriter::write_regular(out, ids);
-      return true;
+    uint32_t* const vertex_stream = t.vertex_stream.data();  // rows write their own vertex's
+    // A chunk's row writer (write_level_rows), with its own rule and stencil points.
+    auto make_row = [&] {
+      return
+          [&, r = Rule{}, ids = std::array<uint32_t, 6>{}](
+              detail::StencilWriter& writer, LevelStencils& out, uint32_t he, uint32_t v) mutable {
+            // butterfly_rule on the whole mesh, with the regular case (nearly every edge) taken
+            // from the per-vertex degrees instead of fan walks: the same rule.
+            auto global_rule = [&] {
+              if (detail::regular_edge(c, degree, he))
+                detail::regular_rule(c, he, r);
+              else
+                detail::butterfly_rule(global, he, r);
+            };
+            // The usual row in one step: a regular edge whose 8-point rule the border rule keeps
+            // (every rule but a border's or a ghost's): what the general path below writes for it.
+            auto fast_row = [&] {
+              if (!detail::regular_points(c, degree, he, ids.data())) return false;
+              if (patched) {
+                const uint32_t p = patch_of[he / 3];
+                if (patch_of[c.twin[he] / 3] != p) return false;  // a border edge
+                if (rule == BorderRule::kPB &&
+                    (vertex_patch[c.source(he)] != p || vertex_patch[c.target(he)] != p))
+                  return false;
+                if (rule == BorderRule::kPBSym)
+                  for (uint32_t x : ids)
+                    if (!ctx.available(x, p)) return false;
+                vertex_stream[v] = p;
+              }
+              detail::StencilWriter::write_regular(out, ids.data());
+              return true;
+            };
+            if (fast_row()) return;
+            if (!patched) {
+              global_rule();
+              writer.write(out, c.source(he), c.target(he), r);
+              return;
+            }
+            const auto [p, q] = ctx.sides(he);
+            const bool border = q != kNoIndex && q != p;
+            vertex_stream[v] = border ? kBorderStream : p;
+            if (rule == BorderRule::kNoPB) {
+              global_rule();
+            } else if (border) {
+              border_rule(ctx, he, p, q, r);
+            } else if (rule == BorderRule::kPB || q == kNoIndex) {
+              // PB everywhere, and PB-SYM on the mesh boundary: the patch as an open surface. When
+              // every face around both ends is in the patch, the region is the whole mesh there.
+              if (vertex_patch[c.source(he)] == p && vertex_patch[c.target(he)] == p)
+                global_rule();
+              else
+                detail::butterfly_rule(RegionView(c, Region{patch_of, p}), he, r);
+            } else {
+              global_rule();
+              if (!rule_available(ctx, r, p)) ghost_rule(ctx, he, p, r);
+            }
+            writer.write(out, c.source(he), c.target(he), r);
+          };
     };
-    uint32_t expected = out.first_odd;
-    for (uint32_t he = 0; he < c.halfedge_count(); ++he) {
-      if (edge_vertex[he] != expected) continue;
-      const uint32_t v = expected++;
-      writer.begin_row(out);
-      if (fast_row(he, v)) continue;
-      if (!patched) {
-        global_rule(he);
-        writer.write(out, c.source(he), c.target(he), r);
-        continue;
-      }
-      const auto [p, q] = ctx.sides(he);
-      const bool border = q != kNoIndex && q != p;
-      t.vertex_stream[v] = border ? kBorderStream : p;
-      if (rule == BorderRule::kNoPB) {
-        global_rule(he);
-      } else if (border) {
-        border_rule(ctx, he, p, q, r);
-      } else if (rule == BorderRule::kPB || q == kNoIndex) {
-        // PB everywhere, and PB-SYM on the mesh boundary: the patch as an open surface. When
-        // every face around both ends is in the patch, the region is the whole mesh there.
-        if (vertex_patch[c.source(he)] == p && vertex_patch[c.target(he)] == p)
-          global_rule(he);
-        else
-          detail::butterfly_rule(RegionView(c, Region{t.face_patch[j].data(), p}), he, r);
-      } else {
-        global_rule(he);
-        if (!rule_available(ctx, r, p)) ghost_rule(ctx, he, p, r);
-      }
-      writer.write(out, c.source(he), c.target(he), r);
-    }
-    writer.end_level(out);
+    detail::write_level_rows(c, h.edge_vertex[j], writer, level_rows, make_row);
+    writer.end_level(level_rows);
   });
-  return t;
+  if (one_patch) one_patch_streams(h, t);
+  return unfilled;
 }
 
 Stencils with_midpoint_rows(const SrHierarchy& h, const PatchTransform& t,

@@ -1,5 +1,5 @@
 // build_patch_transform for callers that have just dropped a stencil table of the same
-// hierarchy (the encoder's global analysis table).
+// hierarchy (the encoder's global analysis table), and the one-patch transform made from it.
 #pragma once
 
 #include "srwave/patch.h"
@@ -12,5 +12,11 @@ namespace srwave {
 Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
                                              std::span<const uint32_t> face_patch, BorderRule rule,
                                              Stencils&& scratch);
+
+// The transform of one patch (every face of `level` in patch 0) made from `global`, the table
+// build_stencils(h, Predictor::kButterfly) of the same hierarchy: one patch has no borders, so
+// its rows are the whole mesh's (build_patch_transform's for one patch, equal member by member).
+Result<PatchTransform> single_patch_transform(const SrHierarchy& h, int level, BorderRule rule,
+                                              Stencils&& global);
 
 }  // namespace srwave

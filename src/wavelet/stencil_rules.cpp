@@ -215,10 +215,10 @@ StencilWriter::StencilWriter(Stencils& s) : s_(s) {
 }
 
 uint16_t StencilWriter::shape_of(StencilKind kind, double wa, double wb,
-                                 const std::vector<Term>& extras) {
+                                 std::span<const double> weights) {
   // The key in a reused buffer: most rows find an existing shape, without allocating.
   key_.assign({static_cast<double>(kind), wa, wb});
-  for (const Term& e : extras) key_.push_back(e.weight);
+  key_.insert(key_.end(), weights.begin(), weights.end());
   uint64_t hash = 0x9E3779B97F4A7C15ull;
   for (double w : key_) {
     uint64_t bits;
@@ -234,8 +234,8 @@ uint16_t StencilWriter::shape_of(StencilKind kind, double wa, double wb,
   made_.emplace_back(key_, id);
   if (s_.shapes.size() >= UINT16_MAX) std::abort();  // far beyond any mesh's case count
   StencilShape shape{wa, wb, static_cast<uint32_t>(s_.weights.size()),
-                     static_cast<uint32_t>(extras.size()), kind};
-  for (const Term& e : extras) s_.weights.push_back(e.weight);
+                     static_cast<uint32_t>(weights.size()), kind};
+  s_.weights.insert(s_.weights.end(), weights.begin(), weights.end());
   s_.shapes.push_back(shape);
   return id;
 }
@@ -263,8 +263,19 @@ void StencilWriter::write(LevelStencils& out, uint32_t a, uint32_t b, const Rule
         it->weight += t.weight;
     }
   }
-  for (const Term& e : extras_) out.extra_ids.push_back(e.id);
-  out.row_shape.push_back(shape_of(rule.kind, wa, wb, extras_));
+  weights_.clear();
+  for (const Term& e : extras_) {
+    out.extra_ids.push_back(e.id);
+    weights_.push_back(e.weight);
+  }
+  out.row_shape.push_back(shape_of(rule.kind, wa, wb, weights_));
+}
+
+uint16_t StencilWriter::intern(const Stencils& from, uint16_t id) {
+  const StencilShape& shape = from.shapes[id];
+  if (id == 0) return 0;  // both tables' shape 0 is the regular rule
+  return shape_of(shape.kind, shape.wa, shape.wb,
+                  std::span(from.weights).subspan(shape.first_weight, shape.count));
 }
 
 }  // namespace srwave::detail

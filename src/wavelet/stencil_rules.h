@@ -3,7 +3,12 @@
 // library: the wavelet stage uses the whole mesh, the patch stage its regions.
 #pragma once
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
 #include <cstdint>
+#include <span>
 #include <unordered_map>
 #include <vector>
 
@@ -123,6 +128,8 @@ class StencilWriter {
     reserve_fresh(out.row_shape, rows);
     reserve_fresh(out.extra_ids, size_t{rows} * 6 + 64);
   }
+  // The id in this writer's table of shape `id` of another table (made by another writer).
+  uint16_t intern(const Stencils& from, uint16_t id);
   static void end_level(LevelStencils& out) {
     out.row_start.push_back(static_cast<uint32_t>(out.extra_ids.size()));
     // Shrinking copies the whole array: only worth it when much of it is unused.
@@ -131,7 +138,7 @@ class StencilWriter {
   }
 
  private:
-  uint16_t shape_of(StencilKind kind, double wa, double wb, const std::vector<Term>& extras);
+  uint16_t shape_of(StencilKind kind, double wa, double wb, std::span<const double> weights);
   Stencils& s_;
   // Shapes by a hash of their key (kind, w_a, w_b, extra weights); a bucket holds the ids of
   // the shapes this writer made whose keys share the hash (indices into made_). A lookup per
@@ -140,6 +147,95 @@ class StencilWriter {
   std::vector<std::pair<std::vector<double>, uint16_t>> made_;  // key, shape id
   std::vector<double> key_;
   std::vector<Term> extras_;
+  std::vector<double> weights_;  // extras_' weights
 };
+
+// The rows of one level, in halfedge order: odd vertex v's row at the first halfedge numbered v
+// (the numbering's halfedge: no twin, or the lower of the two). Built in chunks of halfedges on
+// the current task arena's threads, then merged in order, so the table is the one a single pass
+// writes, shape ids included: a chunk's new shapes join `writer`'s table after the earlier
+// chunks', in the order the chunk met them. `make_row()` gives each chunk its row writer (its
+// scratch its own): a callable (StencilWriter&, LevelStencils&, uint32_t he, uint32_t v) that
+// writes v's row, begun. `out` gets the rows; end_level is the caller's.
+inline constexpr uint32_t kMinChunkRows = 1u << 15;
+template <class MakeRow>
+void write_level_rows(const Connectivity& c, std::span<const uint32_t> edge_vertex,
+                      StencilWriter& writer, LevelStencils& out, MakeRow&& make_row) {
+  const uint32_t halfedges = c.halfedge_count();
+  // Rows from halfedge `begin` to `end`, the first for vertex `expected`; returns the vertex
+  // after the last.
+  auto run = [&](StencilWriter& w, LevelStencils& rows, uint32_t begin, uint32_t end,
+                 uint32_t expected) {
+    auto row = make_row();
+    for (uint32_t he = begin; he < end; ++he) {
+      if (edge_vertex[he] != expected) continue;  // the edge was numbered from its twin
+      const uint32_t v = expected++;
+      w.begin_row(rows);
+      row(w, rows, he, v);
+    }
+    return expected;
+  };
+  const uint32_t chunks = std::min<uint32_t>(
+      static_cast<uint32_t>(std::max(1, tbb::this_task_arena::max_concurrency())),
+      out.odd_count / kMinChunkRows);
+  if (chunks <= 1) {
+    run(writer, out, 0, halfedges, out.first_odd);
+    return;
+  }
+  struct Chunk {
+    uint32_t begin = 0, end = 0;
+    uint32_t first = kNoIndex;  // its first row's vertex (kNoIndex: no row)
+    uint32_t next = 0;          // the vertex after its last row
+    Stencils shapes;            // chunks after the first: their own shape table
+    LevelStencils rows;
+  };
+  std::vector<Chunk> parts(chunks);
+  for (uint32_t k = 0; k < chunks; ++k) {
+    Chunk& p = parts[k];
+    p.begin = static_cast<uint32_t>(uint64_t{halfedges} * k / chunks);
+    p.end = static_cast<uint32_t>(uint64_t{halfedges} * (k + 1) / chunks);
+    for (uint32_t he = p.begin; he < p.end && p.first == kNoIndex; ++he)
+      if (c.twin[he] > he) p.first = edge_vertex[he];  // kNoIndex (no twin) is above too
+  }
+  parts[0].first = out.first_odd;
+  const size_t starts_before = out.row_start.size(), rows_before = out.row_shape.size(),
+               ids_before = out.extra_ids.size();
+  tbb::parallel_for(uint32_t{0}, chunks, [&](uint32_t k) {
+    Chunk& p = parts[k];
+    if (p.first == kNoIndex) return;
+    if (k == 0) {
+      p.next = run(writer, out, p.begin, p.end, p.first);
+      return;
+    }
+    StencilWriter own(p.shapes);
+    StencilWriter::reserve(p.rows, (p.end - p.begin) / 2);
+    p.next = run(own, p.rows, p.begin, p.end, p.first);
+  });
+  // Each chunk must start where the one before it ended (the numbering rule above). Else the
+  // single pass, which finds again, in the same order, the shapes the first chunk added.
+  uint32_t next = parts[0].next;
+  for (uint32_t k = 1; k < chunks; ++k) {
+    if (parts[k].first == kNoIndex) continue;
+    if (parts[k].first != next) {
+      out.row_start.resize(starts_before);
+      out.row_shape.resize(rows_before);
+      out.extra_ids.resize(ids_before);
+      run(writer, out, 0, halfedges, out.first_odd);
+      return;
+    }
+    next = parts[k].next;
+  }
+  for (uint32_t k = 1; k < chunks; ++k) {
+    const Chunk& p = parts[k];
+    if (p.first == kNoIndex) continue;
+    std::vector<uint16_t> id(p.shapes.shapes.size());
+    for (size_t s = 0; s < id.size(); ++s)
+      id[s] = writer.intern(p.shapes, static_cast<uint16_t>(s));
+    const auto offset = static_cast<uint32_t>(out.extra_ids.size());
+    for (uint32_t start : p.rows.row_start) out.row_start.push_back(start + offset);
+    for (uint16_t shape : p.rows.row_shape) out.row_shape.push_back(id[shape]);
+    out.extra_ids.insert(out.extra_ids.end(), p.rows.extra_ids.begin(), p.rows.extra_ids.end());
+  }
+}
 
 }  // namespace srwave::detail

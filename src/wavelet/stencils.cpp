@@ -84,24 +84,21 @@ Stencils build_stencils(const SrHierarchy& h, Predictor predictor) {
   if (predictor == Predictor::kLazy || J == 0) return s;
 
   detail::StencilWriter writer(s);
-  detail::Rule rule;
   for_each_level(h, J - 1, [&](int j, const Connectivity& c) {
     LevelStencils& out = s.levels[j];
     detail::StencilWriter::reserve(out, out.odd_count);
     const detail::RegionView view(c, detail::Region{});
     const std::vector<uint8_t> degree = detail::vertex_degrees(c);
-    const std::vector<uint32_t>& edge_vertex = h.edge_vertex[j];
-    uint32_t expected = out.first_odd;
-    for (uint32_t he = 0; he < c.halfedge_count(); ++he) {
-      if (edge_vertex[he] != expected) continue;  // the edge was numbered from its twin
-      ++expected;
-      writer.begin_row(out);
-      if (detail::regular_edge(c, degree, he))
-        detail::regular_rule(c, he, rule);
-      else
-        detail::butterfly_rule(view, he, rule);
-      writer.write(out, c.source(he), c.target(he), rule);
-    }
+    detail::write_level_rows(c, h.edge_vertex[j], writer, out, [&] {
+      return [&, rule = detail::Rule{}](detail::StencilWriter& w, LevelStencils& rows, uint32_t he,
+                                        uint32_t) mutable {
+        if (detail::regular_edge(c, degree, he))
+          detail::regular_rule(c, he, rule);
+        else
+          detail::butterfly_rule(view, he, rule);
+        w.write(rows, c.source(he), c.target(he), rule);
+      };
+    });
     writer.end_level(out);
   });
   return s;
