@@ -142,17 +142,21 @@ void BM_BuildPatchTransform(benchmark::State& state) {
 }
 BENCHMARK(BM_BuildPatchTransform)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Argument 0: the finest mesh shuffled (the general search); 1: as finest_mesh writes it
+// (hierarchy order: the faces read four by four, then the rebuild that confirms them).
 void BM_DetectHierarchy(benchmark::State& state) {
   const Fixture& f = fixture();
+  const TriMesh ordered = state.range(0) ? finest_mesh(f.hierarchy, f.positions) : TriMesh{};
+  const TriMesh& mesh = state.range(0) ? ordered : f.shuffled;
   for (auto _ : state) {
-    auto d = detect_hierarchy(f.shuffled);
+    auto d = detect_hierarchy(mesh);
     if (!d || d->hierarchy.levels() != kLevels) state.SkipWithError("detection failed");
     benchmark::DoNotOptimize(d);
   }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * f.shuffled.triangles.size()));
-  state.counters["faces"] = f.shuffled.triangles.size();
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * mesh.triangles.size()));
+  state.counters["faces"] = mesh.triangles.size();
 }
-BENCHMARK(BM_DetectHierarchy)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DetectHierarchy)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // Memory of what the transform needs: hierarchy + Butterfly stencils + one Vec3d per vertex
 // (positions become coefficients in place).

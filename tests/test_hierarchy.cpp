@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -161,6 +162,71 @@ TEST(Detection, CoarseToFineInputMapsToItself) {
   ASSERT_EQ(d->hierarchy.levels(), 3);
   for (uint32_t v = 0; v < d->input_vertex.size(); ++v) ASSERT_EQ(d->input_vertex[v], v);
   EXPECT_EQ(d->hierarchy.base_triangles, shapes::cube().triangles);
+}
+
+// Two detections equal: base, levels, numbering and the map to input ids.
+void expect_same_detection(const DetectedHierarchy& a, const DetectedHierarchy& b,
+                           const std::string& what) {
+  EXPECT_EQ(a.hierarchy.base_triangles, b.hierarchy.base_triangles) << what;
+  EXPECT_EQ(a.hierarchy.vertex_count, b.hierarchy.vertex_count) << what;
+  EXPECT_EQ(a.hierarchy.edge_vertex, b.hierarchy.edge_vertex) << what;
+  EXPECT_EQ(a.input_vertex, b.input_vertex) << what;
+}
+
+// A mesh in hierarchy order (finest_mesh's) is detected without the general search, with the
+// same result as the search where the latter has no choice (bases with irregular vertices), at
+// any level bounds; a mesh out of that order, or whose base found in it is a refinement itself,
+// goes to the general search.
+TEST(Detection, HierarchyOrderGivesTheGeneralResult) {
+  const std::pair<const char*, TriMesh> bases[] = {{"cube", shapes::cube()},
+                                                   {"bipyramid", shapes::bipyramid(5)},
+                                                   {"open cylinder", shapes::open_cylinder(5, 1)},
+                                                   {"genus two", shapes::genus_two(2)},
+                                                   {"grid", shapes::plane_grid(3, 2)}};
+  for (const auto& [name, base] : bases)
+    for (int levels : {1, 3}) {
+      SrMesh sr = testing::subdivide(base, levels, Predictor::kLazy);
+      const TriMesh flat = finest_mesh(sr.hierarchy, sr.positions);
+      for (int max_levels : {1, 2, kMaxLevels}) {
+        DetectOptions fast, general;
+        fast.max_levels = general.max_levels = max_levels;
+        general.try_hierarchy_order = false;
+        const std::string what = fmt::format("{} {} levels, at most {}", name, levels, max_levels);
+        auto a = detect_hierarchy(flat, fast), b = detect_hierarchy(flat, general);
+        ASSERT_TRUE(a.ok() && b.ok()) << what;
+        EXPECT_EQ(a->hierarchy.levels(), std::min(levels, max_levels)) << what;
+        expect_same_detection(*a, *b, what);
+      }
+    }
+  // Out of order: the children of face 0 rotated, and the general search still finds them.
+  SrMesh sr = testing::subdivide(shapes::bipyramid(5), 2, Predictor::kLazy);
+  TriMesh rotated = finest_mesh(sr.hierarchy, sr.positions);
+  std::rotate(rotated.triangles.begin(), rotated.triangles.begin() + 1,
+              rotated.triangles.begin() + 4);
+  auto r = detect_hierarchy(rotated);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->hierarchy.levels(), 2);
+  // A base that is a refinement itself (out of order): the general search finds its level too.
+  SrMesh refined = testing::subdivide(shapes::bipyramid(5), 1, Predictor::kLazy);
+  const TriMesh shuffled_base =
+      shuffle(finest_mesh(refined.hierarchy, refined.positions), 3, nullptr);
+  SrMesh on_top = testing::subdivide(shuffled_base, 2, Predictor::kLazy);
+  auto deep = detect_hierarchy(finest_mesh(on_top.hierarchy, on_top.positions));
+  ASSERT_TRUE(deep.ok());
+  EXPECT_EQ(deep->hierarchy.levels(), 3);
+  EXPECT_EQ(deep->hierarchy.base_vertex_count(), 7u);
+}
+
+// Where several coarsenings exist (every vertex of valence 6, a torus of 7 x 5 quads, which is
+// not a refinement itself), the hierarchy order gives the one the mesh was written from.
+TEST(Detection, HierarchyOrderKeepsTheWrittenHierarchyOfATorus) {
+  const TriMesh base = shapes::torus(7, 5);
+  SrMesh sr = testing::subdivide(base, 2, Predictor::kLazy);
+  auto d = detect_hierarchy(finest_mesh(sr.hierarchy, sr.positions));
+  ASSERT_TRUE(d.ok());
+  ASSERT_EQ(d->hierarchy.levels(), 2);
+  EXPECT_EQ(d->hierarchy.base_triangles, base.triangles);
+  for (uint32_t v = 0; v < d->input_vertex.size(); ++v) ASSERT_EQ(d->input_vertex[v], v);
 }
 
 TEST(Detection, MaxLevelsStopsEarly) {

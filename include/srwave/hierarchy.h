@@ -72,6 +72,11 @@ struct DetectedHierarchy {
 struct DetectOptions {
   int max_levels = kMaxLevels;  // stop after this many levels (the finest ones)
   int min_levels = 1;           // fewer levels found than this: kNotSemiRegular
+  // First try the order finest_mesh writes (vertices coarse to fine, each face's four children
+  // in a row): such a mesh is that hierarchy, confirmed by rebuilding it, with the identity map,
+  // without the general search (whose choice may differ only where every vertex of a component
+  // has valence 6 and several coarsenings exist, as on a torus).
+  bool try_hierarchy_order = true;
 };
 Result<DetectedHierarchy> detect_hierarchy(const TriMesh& mesh, const DetectOptions& options = {},
                                            const std::string& name = "mesh");

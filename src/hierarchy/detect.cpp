@@ -12,6 +12,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <numeric>
+#include <optional>
 
 #include "srwave/hierarchy.h"
 
@@ -149,6 +151,77 @@ bool coarsen_once(const Connectivity& c, Coarsening& out) {
   return out.triangles.size() * 4 == nf;
 }
 
+// One level of the detection: the coarser mesh's connectivity, and per coarse vertex and coarse
+// halfedge the fine vertex. Nullopt when `c` is no 1:4 refinement or the grouping is not a
+// manifold coarse mesh whose two halfedges of an edge name the same odd vertex.
+struct Step {
+  Connectivity coarse;
+  std::vector<uint32_t> coarse_to_fine, odd;
+};
+std::optional<Step> coarsen_step(const Connectivity& c, Coarsening& scratch,
+                                 const std::string& name) {
+  if (!coarsen_once(c, scratch)) return std::nullopt;
+  auto coarse = build_connectivity(scratch.triangles,
+                                   static_cast<uint32_t>(scratch.coarse_to_fine.size()), name);
+  if (!coarse) return std::nullopt;
+  for (uint32_t h = 0; h < coarse->halfedge_count(); ++h)
+    if (coarse->twin[h] != kNoIndex && scratch.odd[h] != scratch.odd[coarse->twin[h]])
+      return std::nullopt;
+  return Step{std::move(coarse.value()), std::move(scratch.coarse_to_fine), std::move(scratch.odd)};
+}
+
+// The meshes srwave writes (finest_mesh) list their vertices in hierarchy order and the finest
+// faces in canonical order, face 4 f + i being child i of face f (hierarchy.h). Such a mesh
+// coarsens by reading its faces four by four and is confirmed by rebuilding it from the base
+// found: no halfedge matching, no role search, the identity map. Nullopt (the general search
+// decides) when the mesh is not in that order, or when the general search would go on below the
+// base found (the base is a 1:4 refinement itself).
+std::optional<DetectedHierarchy> detect_in_hierarchy_order(const TriMesh& mesh,
+                                                           const DetectOptions& options,
+                                                           const std::string& name) {
+  std::vector<Tri> faces;
+  std::span<const Tri> current = mesh.triangles;
+  int levels = 0;
+  // Each group of four read as children: the parents, or empty at the first group that is not.
+  auto parents = [](std::span<const Tri> fine) {
+    std::vector<Tri> coarse(fine.size() / 4);
+    for (size_t f = 0; f < coarse.size(); ++f) {
+      const Tri* c = fine.data() + 4 * f;  // {t0 m0 m2} {m0 t1 m1} {m2 m1 t2} {m0 m1 m2}
+      const uint32_t m0 = c[3][0], m1 = c[3][1], m2 = c[3][2];
+      if (c[0][1] != m0 || c[0][2] != m2 || c[1][0] != m0 || c[1][2] != m1 || c[2][0] != m2 ||
+          c[2][1] != m1)
+        return std::vector<Tri>{};
+      coarse[f] = {c[0][0], c[1][1], c[2][2]};
+    }
+    return coarse;
+  };
+  while (levels < options.max_levels && !current.empty() && current.size() % 4 == 0) {
+    std::vector<Tri> coarse = parents(current);
+    if (coarse.empty()) break;
+    faces = std::move(coarse);
+    current = faces;
+    ++levels;
+  }
+  if (levels < std::max(1, options.min_levels)) return std::nullopt;
+  uint32_t base_vertices = 0;
+  for (const Tri& t : faces)
+    for (uint32_t v : t) base_vertices = std::max(base_vertices, v + 1);
+  auto h = build_hierarchy(faces, base_vertices, levels, name);
+  if (!h || h->total_vertex_count() != mesh.positions.size() ||
+      level_triangles(*h, levels) != mesh.triangles)
+    return std::nullopt;
+  if (levels < options.max_levels) {
+    auto base = build_connectivity(faces, base_vertices, name);
+    Coarsening scratch;
+    if (!base || coarsen_step(*base, scratch, name)) return std::nullopt;
+  }
+  DetectedHierarchy out;
+  out.hierarchy = std::move(h.value());
+  out.input_vertex.resize(mesh.positions.size());
+  std::iota(out.input_vertex.begin(), out.input_vertex.end(), 0u);
+  return out;
+}
+
 // The halfedge of `c` from a to b, or kNoIndex.
 uint32_t find_halfedge(const Connectivity& c, uint32_t a, uint32_t b) {
   const uint32_t start = c.vertex_halfedge[a];
@@ -164,6 +237,8 @@ uint32_t find_halfedge(const Connectivity& c, uint32_t a, uint32_t b) {
 
 Result<DetectedHierarchy> detect_hierarchy(const TriMesh& mesh, const DetectOptions& options,
                                            const std::string& name) {
+  if (options.try_hierarchy_order)
+    if (auto ordered = detect_in_hierarchy_order(mesh, options, name)) return std::move(*ordered);
   const uint32_t n = static_cast<uint32_t>(mesh.positions.size());
   auto fine = build_connectivity(mesh.triangles, n, name);
   if (!fine) return fine.error();
@@ -174,23 +249,13 @@ Result<DetectedHierarchy> detect_hierarchy(const TriMesh& mesh, const DetectOpti
                                     "subdivision connectivity",
                                     name, v));
   // Coarsen while possible, keeping every coarse level's connectivity and odd vertices.
-  struct Step {
-    Connectivity coarse;
-    std::vector<uint32_t> coarse_to_fine, odd;
-  };
   std::vector<Step> steps;  // finest step first
   const Connectivity* current = &fine.value();
-  Coarsening step;
-  while (static_cast<int>(steps.size()) < options.max_levels && coarsen_once(*current, step)) {
-    auto coarse =
-        build_connectivity(step.triangles, static_cast<uint32_t>(step.coarse_to_fine.size()), name);
-    if (!coarse) break;  // the grouping is not a manifold coarse mesh: stop here
-    bool consistent = true;
-    for (uint32_t h = 0; h < coarse->halfedge_count() && consistent; ++h)
-      consistent = coarse->twin[h] == kNoIndex || step.odd[h] == step.odd[coarse->twin[h]];
-    if (!consistent) break;
-    steps.push_back(
-        {std::move(coarse.value()), std::move(step.coarse_to_fine), std::move(step.odd)});
+  Coarsening scratch;
+  while (static_cast<int>(steps.size()) < options.max_levels) {
+    auto step = coarsen_step(*current, scratch, name);
+    if (!step) break;
+    steps.push_back(std::move(*step));
     current = &steps.back().coarse;
   }
   const int levels = static_cast<int>(steps.size());
