@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <numeric>
 #include <random>
 #include <set>
@@ -206,6 +207,14 @@ TEST(Detection, HierarchyOrderGivesTheGeneralResult) {
   auto r = detect_hierarchy(rotated);
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->hierarchy.levels(), 2);
+  // An id past the vertices in a mesh that is in hierarchy order otherwise: a clear error, before
+  // anything of that size is allocated (without the check: 21 s and 7.8 GB).
+  TriMesh bad = finest_mesh(sr.hierarchy, sr.positions);
+  bad.triangles[4 * 3 + 1][1] = 1000000000;  // a corner's even vertex: it reaches the base
+  const auto t0 = std::chrono::steady_clock::now();
+  auto e = detect_hierarchy(bad);
+  ASSERT_FALSE(e.ok());
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 2.0);
   // A base that is a refinement itself (out of order): the general search finds its level too.
   SrMesh refined = testing::subdivide(shapes::bipyramid(5), 1, Predictor::kLazy);
   const TriMesh shuffled_base =

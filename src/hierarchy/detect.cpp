@@ -203,15 +203,17 @@ std::optional<DetectedHierarchy> detect_in_hierarchy_order(const TriMesh& mesh,
     ++levels;
   }
   if (levels < std::max(1, options.min_levels)) return std::nullopt;
-  uint32_t base_vertices = 0;
+  // Ids past the input's vertices (untrusted input): the general search reports them.
+  uint64_t base_vertices = 0;
   for (const Tri& t : faces)
-    for (uint32_t v : t) base_vertices = std::max(base_vertices, v + 1);
-  auto h = build_hierarchy(faces, base_vertices, levels, name);
+    for (uint32_t v : t) base_vertices = std::max(base_vertices, uint64_t{v} + 1);
+  if (base_vertices > mesh.positions.size()) return std::nullopt;
+  auto h = build_hierarchy(faces, static_cast<uint32_t>(base_vertices), levels, name);
   if (!h || h->total_vertex_count() != mesh.positions.size() ||
       level_triangles(*h, levels) != mesh.triangles)
     return std::nullopt;
   if (levels < options.max_levels) {
-    auto base = build_connectivity(faces, base_vertices, name);
+    auto base = build_connectivity(faces, static_cast<uint32_t>(base_vertices), name);
     Coarsening scratch;
     if (!base || coarsen_step(*base, scratch, name)) return std::nullopt;
   }
