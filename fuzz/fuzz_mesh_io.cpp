@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "srwave/hierarchy.h"
 #include "srwave/mesh_io.h"
 #include "srwave/topology.h"
 
@@ -28,6 +29,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     (void)srwave::analyze_topology(mesh->triangles, static_cast<uint32_t>(mesh->positions.size()));
     (void)srwave::build_connectivity(mesh->triangles,
                                      static_cast<uint32_t>(mesh->positions.size()));
+    // Both detections: in hierarchy order (seeded by fuzz/seeds) and the general search.
+    (void)srwave::detect_hierarchy(*mesh);
   }
   return 0;
 }

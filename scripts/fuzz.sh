@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for SECONDS (default 60),
-# seeded with the golden files and a few CGAL samples. Not part of the test suite.
+# seeded with the golden files, a few CGAL samples and fuzz/seeds. Not part of the test suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -22,6 +22,8 @@ cp tests/data/golden/*.srwc "$corpus/coefficients/"
 samples=build-fuzz/data-cache/data/meshes
 { printf '\x00'; cat "$samples/cube.off"; } >"$corpus/mesh/cube"
 { printf '\x02'; cat "$samples/colored_tetra.ply"; } >"$corpus/mesh/tetra"
+# An SR mesh in hierarchy order (srwave subdivide cube.off --levels 2 --scheme midpoint).
+{ printf '\x01'; cat fuzz/seeds/cube_sr2.obj; } >"$corpus/mesh/cube_sr2"
 build-fuzz/fuzz/fuzz_mesh_io -max_total_time="$seconds" -max_len=65536 "$corpus/mesh"
 build-fuzz/fuzz/fuzz_coefficient_file -max_total_time="$seconds" "$corpus/coefficients"
 build-fuzz/fuzz/fuzz_container -max_total_time="$seconds" "$corpus/container"
