@@ -12,6 +12,7 @@
 #include "codec/codec_payloads.h"
 #include "codec/patch_streams.h"
 #include "hierarchy/fresh_array.h"
+#include "patch/patch_transform.h"
 #include "srwave/container.h"
 #include "srwave/mesh_codec.h"
 
@@ -103,8 +104,9 @@ Result<Model> read_model(const FileLayout& layout, uint64_t max_faces, const std
                         m.header.segmentation_level);
   if (!seg) return named(seg.error());
   m.segmentation = std::move(seg.value());
-  auto t = build_patch_transform(h, m.header.segmentation_level, m.segmentation.face_patch,
-                                 m.header.border);
+  // Its stencil table comes after (parse).
+  auto t = patch_transform_without_stencils(h, m.header.segmentation_level,
+                                            m.segmentation.face_patch, m.header.border);
   if (!t) return named(Error{ErrorCode::kCorrupt, t.error().message});
   m.transform = std::move(t.value());
   return m;
@@ -125,12 +127,17 @@ struct Parsed {
   uint16_t version = 0;             // of the container
 };
 
-Result<Parsed> parse(const FileLayout& layout, uint64_t max_faces, const std::string& name) {
+// `stencils`: the patch transform's table too (a summary needs only the streams).
+Result<Parsed> parse(const FileLayout& layout, uint64_t max_faces, const std::string& name,
+                     bool stencils = true) {
   auto model = read_model(layout, max_faces, name);
   if (!model) return model.error();
   Parsed p;
   p.model = std::move(model.value());
-  p.streams = stream_layouts(p.model.base.hierarchy, p.model.transform);
+  const SrHierarchy& h = p.model.base.hierarchy;
+  PatchTransform& transform = p.model.transform;
+  if (stencils) build_patch_stencils(h, transform);
+  p.streams = stream_layouts(h, transform);
   p.version = layout.view.version;
   // Before version 8 the update mixed the details of all streams into their even vertices: an
   // encoder used it only with one stream. Since, each stream updates its own vertices.
@@ -357,7 +364,7 @@ double ProgressiveDecoder::open_seconds() const {
 Result<FileSummary> summarize_mesh_file(std::span<const uint8_t> file, const std::string& name) {
   auto layout = read_layout(file, name);
   if (!layout) return layout.error();
-  auto parsed = parse(*layout, DecodeOptions{}.max_faces, name);
+  auto parsed = parse(*layout, DecodeOptions{}.max_faces, name, /*stencils=*/false);
   if (!parsed) return parsed.error();
   const Model* const model = &parsed->model;
   const SrHierarchy& h = model->base.hierarchy;

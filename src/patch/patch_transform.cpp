@@ -177,9 +177,8 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
 
 namespace {
 
-// A transform's labels and streams before its rows: every face's patch from `level` on, and
-// every vertex in the global stream (the rows give the odd vertices of levels > c theirs).
-Result<PatchTransform> unfilled_transform(const SrHierarchy& h, int level,
+// Validated labels: every face's patch from `level` on, every vertex in the global stream.
+Result<PatchTransform> labelled_transform(const SrHierarchy& h, int level,
                                           std::span<const uint32_t> face_patch, BorderRule rule) {
   const int J = h.levels();
   if (level < 0 || level > J)
@@ -206,12 +205,37 @@ Result<PatchTransform> unfilled_transform(const SrHierarchy& h, int level,
   return t;
 }
 
-// One patch: every odd vertex of the levels > c is in it.
-void one_patch_streams(const SrHierarchy& h, PatchTransform& t) {
-  std::fill(t.vertex_stream.begin() + h.vertex_count[t.level], t.vertex_stream.end(), 0u);
+// The stream of each odd vertex of the levels > c: the patch of the faces on its parent edge, or
+// the border stream when they differ (the mesh boundary: its one face's). From the numbering of
+// the edges' halfedges alone (no connectivity): both halfedges of an edge name its vertex.
+void assign_streams(const SrHierarchy& h, PatchTransform& t) {
+  uint32_t* const stream = t.vertex_stream.data();
+  if (t.patch_count == 1) {
+    std::fill(stream + h.vertex_count[t.level], stream + h.total_vertex_count(), 0u);
+    return;
+  }
+  for (int j = t.level; j < h.levels(); ++j) {
+    const uint32_t* const edge_vertex = h.edge_vertex[j].data();
+    const uint32_t* const patch = t.face_patch[j].data();
+    const size_t halfedges = h.edge_vertex[j].size();
+    for (size_t he = 0; he < halfedges; ++he) {
+      uint32_t& s = stream[edge_vertex[he]];
+      const uint32_t p = patch[he / 3];
+      s = s == kGlobalStream || s == p ? p : kBorderStream;
+    }
+  }
 }
 
 }  // namespace
+
+Result<PatchTransform> patch_transform_without_stencils(const SrHierarchy& h, int level,
+                                                        std::span<const uint32_t> face_patch,
+                                                        BorderRule rule) {
+  auto t = labelled_transform(h, level, face_patch, rule);
+  if (!t) return t.error();
+  assign_streams(h, *t);
+  return t;
+}
 
 Result<PatchTransform> single_patch_transform(const SrHierarchy& h, int level, BorderRule rule,
                                               Stencils&& global) {
@@ -226,9 +250,8 @@ Result<PatchTransform> single_patch_transform(const SrHierarchy& h, int level, B
     return make_error(ErrorCode::kInvalidArgument,
                       fmt::format("patch level {} outside [0, {}]", level, h.levels()));
   const std::vector<uint32_t> labels(h.face_count[level], 0);
-  auto t = unfilled_transform(h, level, labels, rule);
+  auto t = patch_transform_without_stencils(h, level, labels, rule);
   if (!t) return t.error();
-  one_patch_streams(h, *t);
   t->stencils = std::move(global);
   return t;
 }
@@ -236,10 +259,16 @@ Result<PatchTransform> single_patch_transform(const SrHierarchy& h, int level, B
 Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
                                              std::span<const uint32_t> face_patch, BorderRule rule,
                                              Stencils&& scratch) {
+  auto t = patch_transform_without_stencils(h, level, face_patch, rule);
+  if (!t) return t.error();
+  build_patch_stencils(h, *t, std::move(scratch));
+  return t;
+}
+
+void build_patch_stencils(const SrHierarchy& h, PatchTransform& t, Stencils&& scratch) {
   const int J = h.levels();
-  auto unfilled = unfilled_transform(h, level, face_patch, rule);
-  if (!unfilled) return unfilled.error();
-  PatchTransform& t = *unfilled;
+  const int level = t.level;
+  const BorderRule rule = t.rule;
   // One patch has no borders, and on the mesh boundary every rule takes the patch as an open
   // surface, which is the whole mesh: every row is the whole mesh's.
   const bool one_patch = t.patch_count == 1;
@@ -271,70 +300,64 @@ Result<PatchTransform> build_patch_transform(const SrHierarchy& h, int level,
     if (patched) vertex_patch = vertex_patches(c, t.face_patch[j]);
     const LevelContext ctx{c, t.face_patch[j], vertex_patch};
     const uint32_t* const patch_of = t.face_patch[j].data();
-    uint32_t* const vertex_stream = t.vertex_stream.data();  // rows write their own vertex's
     // A chunk's row writer (write_level_rows), with its own rule and stencil points.
     auto make_row = [&] {
-      return
-          [&, r = Rule{}, ids = std::array<uint32_t, 6>{}](
-              detail::StencilWriter& writer, LevelStencils& out, uint32_t he, uint32_t v) mutable {
-            // butterfly_rule on the whole mesh, with the regular case (nearly every edge) taken
-            // from the per-vertex degrees instead of fan walks: the same rule.
-            auto global_rule = [&] {
-              if (detail::regular_edge(c, degree, he))
-                detail::regular_rule(c, he, r);
-              else
-                detail::butterfly_rule(global, he, r);
-            };
-            // The usual row in one step: a regular edge whose 8-point rule the border rule keeps
-            // (every rule but a border's or a ghost's): what the general path below writes for it.
-            auto fast_row = [&] {
-              if (!detail::regular_points(c, degree, he, ids.data())) return false;
-              if (patched) {
-                const uint32_t p = patch_of[he / 3];
-                if (patch_of[c.twin[he] / 3] != p) return false;  // a border edge
-                if (rule == BorderRule::kPB &&
-                    (vertex_patch[c.source(he)] != p || vertex_patch[c.target(he)] != p))
-                  return false;
-                if (rule == BorderRule::kPBSym)
-                  for (uint32_t x : ids)
-                    if (!ctx.available(x, p)) return false;
-                vertex_stream[v] = p;
-              }
-              detail::StencilWriter::write_regular(out, ids.data());
-              return true;
-            };
-            if (fast_row()) return;
-            if (!patched) {
-              global_rule();
-              writer.write(out, c.source(he), c.target(he), r);
-              return;
-            }
-            const auto [p, q] = ctx.sides(he);
-            const bool border = q != kNoIndex && q != p;
-            vertex_stream[v] = border ? kBorderStream : p;
-            if (rule == BorderRule::kNoPB) {
-              global_rule();
-            } else if (border) {
-              border_rule(ctx, he, p, q, r);
-            } else if (rule == BorderRule::kPB || q == kNoIndex) {
-              // PB everywhere, and PB-SYM on the mesh boundary: the patch as an open surface. When
-              // every face around both ends is in the patch, the region is the whole mesh there.
-              if (vertex_patch[c.source(he)] == p && vertex_patch[c.target(he)] == p)
-                global_rule();
-              else
-                detail::butterfly_rule(RegionView(c, Region{patch_of, p}), he, r);
-            } else {
-              global_rule();
-              if (!rule_available(ctx, r, p)) ghost_rule(ctx, he, p, r);
-            }
-            writer.write(out, c.source(he), c.target(he), r);
-          };
+      return [&, r = Rule{}, ids = std::array<uint32_t, 6>{}](
+                 detail::StencilWriter& writer, LevelStencils& out, uint32_t he, uint32_t) mutable {
+        // butterfly_rule on the whole mesh, with the regular case (nearly every edge) taken
+        // from the per-vertex degrees instead of fan walks: the same rule.
+        auto global_rule = [&] {
+          if (detail::regular_edge(c, degree, he))
+            detail::regular_rule(c, he, r);
+          else
+            detail::butterfly_rule(global, he, r);
+        };
+        // The usual row in one step: a regular edge whose 8-point rule the border rule keeps
+        // (every rule but a border's or a ghost's): what the general path below writes for it.
+        auto fast_row = [&] {
+          if (!detail::regular_points(c, degree, he, ids.data())) return false;
+          if (patched) {
+            const uint32_t p = patch_of[he / 3];
+            if (patch_of[c.twin[he] / 3] != p) return false;  // a border edge
+            if (rule == BorderRule::kPB &&
+                (vertex_patch[c.source(he)] != p || vertex_patch[c.target(he)] != p))
+              return false;
+            if (rule == BorderRule::kPBSym)
+              for (uint32_t x : ids)
+                if (!ctx.available(x, p)) return false;
+          }
+          detail::StencilWriter::write_regular(out, ids.data());
+          return true;
+        };
+        if (fast_row()) return;
+        if (!patched) {
+          global_rule();
+          writer.write(out, c.source(he), c.target(he), r);
+          return;
+        }
+        const auto [p, q] = ctx.sides(he);
+        const bool border = q != kNoIndex && q != p;
+        if (rule == BorderRule::kNoPB) {
+          global_rule();
+        } else if (border) {
+          border_rule(ctx, he, p, q, r);
+        } else if (rule == BorderRule::kPB || q == kNoIndex) {
+          // PB everywhere, and PB-SYM on the mesh boundary: the patch as an open surface. When
+          // every face around both ends is in the patch, the region is the whole mesh there.
+          if (vertex_patch[c.source(he)] == p && vertex_patch[c.target(he)] == p)
+            global_rule();
+          else
+            detail::butterfly_rule(RegionView(c, Region{patch_of, p}), he, r);
+        } else {
+          global_rule();
+          if (!rule_available(ctx, r, p)) ghost_rule(ctx, he, p, r);
+        }
+        writer.write(out, c.source(he), c.target(he), r);
+      };
     };
     detail::write_level_rows(c, h.edge_vertex[j], writer, level_rows, make_row);
     writer.end_level(level_rows);
   });
-  if (one_patch) one_patch_streams(h, t);
-  return unfilled;
 }
 
 Stencils with_midpoint_rows(const SrHierarchy& h, const PatchTransform& t,
