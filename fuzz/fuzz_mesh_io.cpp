@@ -29,7 +29,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     (void)srwave::analyze_topology(mesh->triangles, static_cast<uint32_t>(mesh->positions.size()));
     (void)srwave::build_connectivity(mesh->triangles,
                                      static_cast<uint32_t>(mesh->positions.size()));
-    // Both detections: in hierarchy order (seeded by fuzz/seeds) and the general search.
+    // The detection: in hierarchy order where the input is (the corpus has such a mesh,
+    // fuzz/seeds), else the general search.
     (void)srwave::detect_hierarchy(*mesh);
   }
   return 0;

@@ -215,6 +215,16 @@ TEST(Detection, HierarchyOrderGivesTheGeneralResult) {
   auto e = detect_hierarchy(bad);
   ASSERT_FALSE(e.ok());
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 2.0);
+  // A vertex no face uses, among the base ids of a mesh otherwise in hierarchy order: rejected,
+  // as the general search rejects it.
+  TriMesh isolated = finest_mesh(sr.hierarchy, sr.positions);
+  isolated.positions.insert(isolated.positions.begin() + 3, Vec3d{5, 5, 5});
+  for (Tri& t : isolated.triangles)
+    for (uint32_t& v : t) v += v >= 3;
+  auto lone = detect_hierarchy(isolated);
+  ASSERT_FALSE(lone.ok());
+  EXPECT_EQ(lone.error().code, ErrorCode::kNotSemiRegular);
+  EXPECT_NE(lone.error().message.find("belongs to no face"), std::string::npos);
   // A base that is a refinement itself (out of order): the general search finds its level too.
   SrMesh refined = testing::subdivide(shapes::bipyramid(5), 1, Predictor::kLazy);
   const TriMesh shuffled_base =

@@ -208,6 +208,12 @@ std::optional<DetectedHierarchy> detect_in_hierarchy_order(const TriMesh& mesh,
   for (const Tri& t : faces)
     for (uint32_t v : t) base_vertices = std::max(base_vertices, uint64_t{v} + 1);
   if (base_vertices > mesh.positions.size()) return std::nullopt;
+  // A base id no face uses (the rebuild would keep it as an isolated vertex): the general search
+  // rejects the mesh, and so must this.
+  std::vector<bool> used(base_vertices, false);
+  for (const Tri& t : faces)
+    for (uint32_t v : t) used[v] = true;
+  if (std::find(used.begin(), used.end(), false) != used.end()) return std::nullopt;
   auto h = build_hierarchy(faces, static_cast<uint32_t>(base_vertices), levels, name);
   if (!h || h->total_vertex_count() != mesh.positions.size() ||
       level_triangles(*h, levels) != mesh.triangles)

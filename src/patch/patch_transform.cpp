@@ -252,7 +252,10 @@ Result<PatchTransform> single_patch_transform(const SrHierarchy& h, int level, B
   const std::vector<uint32_t> labels(h.face_count[level], 0);
   auto t = patch_transform_without_stencils(h, level, labels, rule);
   if (!t) return t.error();
-  t->stencils = std::move(global);
+  if (h.levels() == 0)  // no rows: the table build_patch_stencils makes (its regular shape)
+    build_patch_stencils(h, *t, std::move(global));
+  else
+    t->stencils = std::move(global);
   return t;
 }
 

@@ -211,19 +211,22 @@ void write_level_rows(const Connectivity& c, std::span<const uint32_t> edge_vert
     StencilWriter::reserve(p.rows, (p.end - p.begin) / 2);
     p.next = run(own, p.rows, p.begin, p.end, p.first);
   });
-  // Each chunk must start where the one before it ended (the numbering rule above). Else the
-  // single pass, which finds again, in the same order, the shapes the first chunk added.
+  // Each chunk must start where the one before it ended (the numbering rule above), and the
+  // last end after every row. Else the single pass, which finds again, in the same order, the
+  // shapes the first chunk added.
   uint32_t next = parts[0].next;
-  for (uint32_t k = 1; k < chunks; ++k) {
+  bool in_order = true;
+  for (uint32_t k = 1; k < chunks && in_order; ++k) {
     if (parts[k].first == kNoIndex) continue;
-    if (parts[k].first != next) {
-      out.row_start.resize(starts_before);
-      out.row_shape.resize(rows_before);
-      out.extra_ids.resize(ids_before);
-      run(writer, out, 0, halfedges, out.first_odd);
-      return;
-    }
+    in_order = parts[k].first == next;
     next = parts[k].next;
+  }
+  if (!in_order || next != out.first_odd + out.odd_count) {
+    out.row_start.resize(starts_before);
+    out.row_shape.resize(rows_before);
+    out.extra_ids.resize(ids_before);
+    run(writer, out, 0, halfedges, out.first_odd);
+    return;
   }
   for (uint32_t k = 1; k < chunks; ++k) {
     const Chunk& p = parts[k];
