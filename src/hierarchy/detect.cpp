@@ -214,15 +214,17 @@ std::optional<DetectedHierarchy> detect_in_hierarchy_order(const TriMesh& mesh,
   for (const Tri& t : faces)
     for (uint32_t v : t) used[v] = true;
   if (std::find(used.begin(), used.end(), false) != used.end()) return std::nullopt;
-  auto h = build_hierarchy(faces, static_cast<uint32_t>(base_vertices), levels, name);
-  if (!h || h->total_vertex_count() != mesh.positions.size() ||
-      level_triangles(*h, levels) != mesh.triangles)
-    return std::nullopt;
+  // The base first (a quarter of the faces or fewer): when it is a refinement, the general search
+  // runs without the rebuild below.
   if (levels < options.max_levels) {
     auto base = build_connectivity(faces, static_cast<uint32_t>(base_vertices), name);
     Coarsening scratch;
     if (!base || coarsen_step(*base, scratch, name)) return std::nullopt;
   }
+  auto h = build_hierarchy(faces, static_cast<uint32_t>(base_vertices), levels, name);
+  if (!h || h->total_vertex_count() != mesh.positions.size() ||
+      level_triangles(*h, levels) != mesh.triangles)
+    return std::nullopt;
   DetectedHierarchy out;
   out.hierarchy = std::move(h.value());
   out.input_vertex.resize(mesh.positions.size());
