@@ -306,15 +306,8 @@ void build_patch_stencils(const SrHierarchy& h, PatchTransform& t, Stencils&& sc
     // A chunk's row writer (write_level_rows), with its own rule and stencil points.
     auto make_row = [&] {
       return [&, r = Rule{}, ids = std::array<uint32_t, 6>{}](
-                 detail::StencilWriter& writer, LevelStencils& out, uint32_t he, uint32_t) mutable {
-        // butterfly_rule on the whole mesh, with the regular case (nearly every edge) taken
-        // from the per-vertex degrees instead of fan walks: the same rule.
-        auto global_rule = [&] {
-          if (detail::regular_edge(c, degree, he))
-            detail::regular_rule(c, he, r);
-          else
-            detail::butterfly_rule(global, he, r);
-        };
+                 detail::StencilWriter& writer, LevelStencils& out, uint32_t he) mutable {
+        auto global_rule = [&] { detail::whole_mesh_rule(global, degree, he, r); };
         // The usual row in one step: a regular edge whose 8-point rule the border rule keeps
         // (every rule but a border's or a ghost's): what the general path below writes for it.
         auto fast_row = [&] {

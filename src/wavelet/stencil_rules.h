@@ -81,6 +81,15 @@ inline bool regular_edge(const Connectivity& c, const std::vector<uint8_t>& degr
          degree[c.target(he)] == kRegularDegree;
 }
 void regular_rule(const Connectivity& c, uint32_t he, Rule& out);
+// butterfly_rule on the whole mesh (`view` without a region), the regular case (nearly every
+// edge) from the per-vertex degrees instead of fan walks: the same rule.
+inline void whole_mesh_rule(const RegionView& view, const std::vector<uint8_t>& degree, uint32_t he,
+                            Rule& out) {
+  if (regular_edge(view.mesh(), degree, he))
+    regular_rule(view.mesh(), he, out);
+  else
+    butterfly_rule(view, he, out);
+}
 // regular_rule's extras when regular_edge(c, degree, he) holds; false (nothing written) if not.
 inline bool regular_points(const Connectivity& c, const std::vector<uint8_t>& degree, uint32_t he,
                            uint32_t extras[6]) {
@@ -155,8 +164,8 @@ class StencilWriter {
 // the current task arena's threads, then merged in order, so the table is the one a single pass
 // writes, shape ids included: a chunk's new shapes join `writer`'s table after the earlier
 // chunks', in the order the chunk met them. `make_row()` gives each chunk its row writer (its
-// scratch its own): a callable (StencilWriter&, LevelStencils&, uint32_t he, uint32_t v) that
-// writes v's row, begun. `out` gets the rows; end_level is the caller's.
+// scratch its own): a callable (StencilWriter&, LevelStencils&, uint32_t he) that writes the
+// row of he's edge, begun. `out` gets the rows; end_level is the caller's.
 inline constexpr uint32_t kMinChunkRows = 1u << 15;
 template <class MakeRow>
 void write_level_rows(const Connectivity& c, std::span<const uint32_t> edge_vertex,
@@ -169,9 +178,9 @@ void write_level_rows(const Connectivity& c, std::span<const uint32_t> edge_vert
     auto row = make_row();
     for (uint32_t he = begin; he < end; ++he) {
       if (edge_vertex[he] != expected) continue;  // the edge was numbered from its twin
-      const uint32_t v = expected++;
+      ++expected;
       w.begin_row(rows);
-      row(w, rows, he, v);
+      row(w, rows, he);
     }
     return expected;
   };

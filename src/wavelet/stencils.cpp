@@ -90,12 +90,9 @@ Stencils build_stencils(const SrHierarchy& h, Predictor predictor) {
     const detail::RegionView view(c, detail::Region{});
     const std::vector<uint8_t> degree = detail::vertex_degrees(c);
     detail::write_level_rows(c, h.edge_vertex[j], writer, out, [&] {
-      return [&, rule = detail::Rule{}](detail::StencilWriter& w, LevelStencils& rows, uint32_t he,
-                                        uint32_t) mutable {
-        if (detail::regular_edge(c, degree, he))
-          detail::regular_rule(c, he, rule);
-        else
-          detail::butterfly_rule(view, he, rule);
+      return [&, rule = detail::Rule{}](detail::StencilWriter& w, LevelStencils& rows,
+                                        uint32_t he) mutable {
+        detail::whole_mesh_rule(view, degree, he, rule);
         w.write(rows, c.source(he), c.target(he), rule);
       };
     });
