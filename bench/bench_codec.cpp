@@ -214,7 +214,7 @@ const MeshFixture& mesh_fixture(FileKind kind = FileKind::kDefault) {
     x.sr_vertices = mesh.hierarchy.total_vertex_count();
     EncodeOptions o = mesh_encode_options();
     if (kind == FileKind::kUnitTangentWeight) o.tangent_weight = 1;
-    if (kind == FileKind::kPlain) o.lifted = false;
+    if (kind == FileKind::kPlain) o.transform = WaveletTransform::kButterfly;
     auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
     if (!e) {
       std::fprintf(stderr, "encode_mesh: %s\n", e.error().message.c_str());

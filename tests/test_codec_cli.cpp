@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -127,6 +128,42 @@ TEST(CodecCli, BasePrecisionOptions) {
                   .exit_code,
               2)
         << bad;
+}
+
+// --transform reaches the file (encode and info report it); --no-update is --transform
+// butterfly; auto writes the file of one of the two; a bad value or both options are usage
+// errors.
+TEST(CodecCli, TransformOption) {
+  const std::string dir = testing::temp_dir();
+  std::map<std::string, std::string> file;
+  for (std::string t : {"lifted", "butterfly", "auto", "no-update"}) {
+    const std::string srw = dir + "/tr-" + t + ".srw";
+    std::vector<std::string> args = {"encode", sr_sample(), "-o", srw, "--bytes", "6000", "--json"};
+    if (t == "no-update")
+      args.push_back("--no-update");
+    else
+      args.insert(args.end(), {"--transform", t});
+    auto enc = run_cli(args);
+    ASSERT_EQ(enc.exit_code, 0) << enc.err;
+    const std::string reported = nlohmann::json::parse(enc.out)["transform"];
+    auto info = run_cli({"info", srw, "--json"});
+    ASSERT_EQ(info.exit_code, 0) << info.err;
+    EXPECT_EQ(nlohmann::json::parse(info.out)["transform"], reported) << t;
+    const bool plain = t == "butterfly" || t == "no-update";
+    if (t != "auto") {
+      EXPECT_EQ(reported, plain ? "butterfly" : "lifted butterfly") << t;
+    }
+    file[t] = slurp(srw);
+  }
+  EXPECT_NE(file["lifted"], file["butterfly"]);
+  EXPECT_EQ(file["no-update"], file["butterfly"]);
+  EXPECT_TRUE(file["auto"] == file["lifted"] || file["auto"] == file["butterfly"]);
+  EXPECT_EQ(
+      run_cli({"encode", sr_sample(), "-o", dir + "/bad.srw", "--transform", "haar"}).exit_code, 2);
+  EXPECT_EQ(run_cli({"encode", sr_sample(), "-o", dir + "/bad.srw", "--transform", "lifted",
+                     "--no-update"})
+                .exit_code,
+            2);
 }
 
 // --no-psnr skips the reconstruction only: the same file, no PSNR reported.

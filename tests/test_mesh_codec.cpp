@@ -300,7 +300,7 @@ TEST(MeshCodec, EveryPrefixDecodesProgressively) {
     o.max_bytes = 30000;
     o.tangent_weight = c.tangent_weight;
     o.segment.clusters = c.clusters;
-    o.lifted = c.lifted;
+    o.transform = c.lifted ? WaveletTransform::kLifted : WaveletTransform::kButterfly;
     auto e = encode_mesh(sample().hierarchy, sample().positions, o);
     ASSERT_TRUE(e.ok()) << e.error().message;
     auto view = read_container(bytes_of(e->file));
@@ -341,7 +341,9 @@ TEST(MeshCodec, PatchesDecodeIndependently) {
     for (bool lifted : {false, true}) {
       EncodeOptions o;
       o.border = rule;
-      o.lifted = lifted;  // lifted: each stream updates its own vertices (format version 8)
+      o.transform = lifted ? WaveletTransform::kLifted
+                           : WaveletTransform::kButterfly;  // lifted: each stream updates its own
+                                                            // vertices (format version 8)
       auto e = encode_mesh(sample().hierarchy, sample().positions, o);
       ASSERT_TRUE(e.ok()) << e.error().message;
       EXPECT_EQ(e->lifted, lifted);
@@ -492,7 +494,7 @@ TEST(MeshCodec, UndecodedPatchesGetMidpointsOrButterfly) {
   // The plain Butterfly: a patch's odd vertices end at their parents' midpoints (the lifted one
   // predicts from its coarse values, which the update of finer levels then moves).
   EncodeOptions plain;
-  plain.lifted = false;
+  plain.transform = WaveletTransform::kButterfly;
   const auto encoded = encode_mesh(sample().hierarchy, sample().positions, plain);
   ASSERT_TRUE(encoded.ok()) << encoded.error().message;
   auto [butterfly, midpoint, t] = decode_without_patches(encoded->file);
@@ -696,13 +698,78 @@ TEST(MeshCodec, OneClusterTakesTheLiftedButterfly) {
     EXPECT_GT(psnr(d->positions, e->sr_positions), 96.0 + 20 * std::log10(tau));
   }
   EncodeOptions plain = one_cluster(8000);
-  plain.lifted = false;
+  plain.transform = WaveletTransform::kButterfly;
   auto p = encode_mesh(sample().hierarchy, sample().positions, plain);
   ASSERT_TRUE(p.ok()) << p.error().message;
   EXPECT_FALSE(p->lifted);
   auto d = decode_mesh(bytes_of(p->file));
   ASSERT_TRUE(d.ok()) << d.error().message;
   EXPECT_EQ(d->positions, p->reconstruction);
+}
+
+// WaveletTransform::kAuto: the file is one of the two transforms' own, the one whose
+// reconstruction is nearer the SR input at a byte budget (by the allocation's weighing of the
+// normal and tangential errors), else the smaller one. On a noisy cube
+// (flat faces and sharp edges, like fandisk) the lifted Butterfly wins below the whole stream's
+// size and the plain one at budgets the whole stream fits in, so both choices are exercised.
+TEST(MeshCodec, AutoTransformKeepsTheBetterCoding) {
+  SrMesh cube = testing::subdivide(shapes::cube(), 5, Predictor::kLazy);
+  testing::add_noise(cube.positions, 0.002, 5);
+  auto coded = [&](EncodeOptions o, WaveletTransform t) {
+    o.transform = t;
+    auto e = encode_mesh(cube.hierarchy, cube.positions, o);
+    EXPECT_TRUE(e.ok()) << e.error().message;
+    return e ? std::move(*e) : EncodedMesh{};
+  };
+  // The weighted error: normal component in full, tangential times tau^2, against the
+  // area-weighted vertex normals of the SR input.
+  std::vector<Vec3d> normal(cube.positions.size());
+  for (const Tri& t : level_triangles(cube.hierarchy, cube.hierarchy.levels())) {
+    const Vec3d* p = cube.positions.data();
+    for (uint32_t v : t) normal[v] += cross(p[t[1]] - p[t[0]], p[t[2]] - p[t[0]]);
+  }
+  auto error = [&](const EncodedMesh& e) {
+    double sum = 0;
+    for (size_t v = 0; v < e.reconstruction.size(); ++v) {
+      const uint32_t u = e.input_vertex[v];
+      const Vec3d d = e.reconstruction[v] - cube.positions[u];
+      const double along = dot(d, normalized(normal[u]));
+      sum +=
+          along * along + e.tangent_weight * e.tangent_weight * (squared_norm(d) - along * along);
+    }
+    return sum;
+  };
+  std::map<bool, int> chosen;
+  for (uint64_t budget : {uint64_t{0}, uint64_t{1500}, uint64_t{3000}, uint64_t{6000},
+                          uint64_t{12000}, uint64_t{24000}, uint64_t{48000}}) {
+    const EncodeOptions o = one_cluster(budget);
+    const EncodedMesh lifted = coded(o, WaveletTransform::kLifted);
+    const EncodedMesh plain = coded(o, WaveletTransform::kButterfly);
+    const EncodedMesh best = coded(o, WaveletTransform::kAuto);
+    const bool plain_better =
+        budget ? error(plain) < error(lifted) : plain.file.size() < lifted.file.size();
+    const EncodedMesh& expected = plain_better ? plain : lifted;
+    EXPECT_EQ(best.file, expected.file) << budget;
+    EXPECT_EQ(best.lifted, !plain_better) << budget;
+    EXPECT_EQ(best.reconstruction, expected.reconstruction) << budget;
+    ++chosen[best.lifted];
+  }
+  EXPECT_GT(chosen[true], 0);
+  EXPECT_GT(chosen[false], 0);
+  // Without the reconstruction: the same choice and file.
+  EncodeOptions o = one_cluster(24000);
+  o.reconstruct = false;
+  const EncodedMesh quick = coded(o, WaveletTransform::kAuto);
+  EXPECT_TRUE(quick.reconstruction.empty());
+  o.reconstruct = true;
+  EXPECT_EQ(quick.file, coded(o, WaveletTransform::kAuto).file);
+  // A PSNR target: the smaller of the two files that reach it.
+  o = one_cluster();
+  o.target_psnr = 75;
+  const EncodedMesh lifted = coded(o, WaveletTransform::kLifted);
+  const EncodedMesh plain = coded(o, WaveletTransform::kButterfly);
+  EXPECT_EQ(coded(o, WaveletTransform::kAuto).file,
+            (plain.file.size() < lifted.file.size() ? plain : lifted).file);
 }
 
 // A mesh of two parts makes two patches even with one cluster: the lifted Butterfly, each

@@ -50,6 +50,7 @@ struct RdPoint {
   double psnr_sr = kNaN;        // srwave: vertex PSNR against the SR mesh it coded
   double decode_deviation = 0;  // srwave: max |decoded - encoder's reconstruction| / diagonal
   double encode_s = 0, decode_s = 0;
+  bool lifted = false;  // srwave: the transform coded (EncodedMesh::lifted)
 };
 
 // Where srwave's curve reaches the PSNR of one Draco point.
@@ -384,6 +385,7 @@ int run_rd(const RdArgs& a) {
                      fmt::format("{}: the decoder returned {} vertices, the encoder {}", a.input,
                                  decoded->positions.size(), encoded->sr_positions.size())));
     p.bytes = encoded->file.size();
+    p.lifted = encoded->lifted;
     p.bpv = 8.0 * double(p.bytes) / vertices;
     p.psnr_sr = vertex_psnr_db(encoded->sr_positions, decoded->positions);
     double deviation = 0;
@@ -466,6 +468,7 @@ int run_rd(const RdArgs& a) {
       if (p.codec == "srwave") {
         r["psnr_sr_db"] = finite_or_null(p.psnr_sr);
         r["decode_deviation_rel"] = p.decode_deviation;
+        r["transform"] = p.lifted ? "lifted butterfly" : "butterfly";
       }
       rows.push_back(std::move(r));
     }
@@ -508,6 +511,14 @@ int run_rd(const RdArgs& a) {
     fmt::print("{:<7} {:>6} {:>9} {:>8.3f} {:>13.2f} {:>10} {:>11.4f} {:>9.3f} {:>9.3f}\n", p.codec,
                p.param, p.bytes, p.bpv, p.psnr_input, number(p.psnr_sr, 2), 100 * p.hausdorff_rel,
                p.encode_s, p.decode_s);
+  if (o.transform == WaveletTransform::kAuto) {
+    std::string chosen;
+    for (const RdPoint& p : points)
+      if (p.codec == "srwave")
+        chosen += fmt::format("{}{}: {}", chosen.empty() ? "" : ", ", p.param,
+                              p.lifted ? "lifted" : "butterfly");
+    fmt::print("transform chosen (--transform auto): {}\n", chosen);
+  }
   for (const Match& m : matches)
     if (!std::isnan(m.target_ratio)) fmt::print("{}\n", match_text(m, floor.psnr_db));
   fmt::print("wrote {}{}\n", a.output, a.plot.empty() ? "" : " and " + a.plot);

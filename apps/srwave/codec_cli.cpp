@@ -41,9 +41,16 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "(1: code them alike; smaller: the normal components first)")
       ->capture_default_str()
       ->check(CLI::Range(1.0 / 1024, 1.0));
-  sub->add_flag("--no-update", a->no_update,
-                "the plain Butterfly (by default the lifted Butterfly, whose update step "
-                "averages each coarser level, within each patch's stream)");
+  auto* transform =
+      sub->add_option("--transform", a->transform,
+                      "lifted: the lifted Butterfly, whose update step averages each coarser "
+                      "level (within each patch's stream); butterfly: the plain one; auto: "
+                      "both, keeping the file with the smaller error at a byte budget, else "
+                      "the smaller file (twice the encoding time)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"lifted", "butterfly", "auto"}));
+  sub->add_flag("--no-update", a->no_update, "the plain Butterfly: --transform butterfly")
+      ->excludes(transform);
   sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", a->base_vertices,
@@ -88,7 +95,9 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   o.base_position_bits = a.base_bits;
   o.base_normal_bits = a.base_normal_bits;
   o.tangent_weight = a.tangent_weight;
-  o.lifted = !a.no_update;
+  o.transform = a.no_update || a.transform == "butterfly" ? WaveletTransform::kButterfly
+                : a.transform == "auto"                   ? WaveletTransform::kAuto
+                                                          : WaveletTransform::kLifted;
   o.threads = a.threads;
   o.reference_vertex_count = static_cast<uint32_t>(out.sr.original.vertex_count());
   return out;

@@ -14,11 +14,11 @@ namespace srwave::cli {
 
 // What `encode` and `rd` share: the input, its remeshing and the coding options.
 struct CodecArgs {
-  std::string input, border = "pbsym", remesh = "auto";
+  std::string input, border = "pbsym", remesh = "auto", transform = "lifted";
   int clusters = 2, segment_level = -1, threads = 0;
   int quantization_bits = EncodeOptions{}.quantization_bits;
   int base_bits = EncodeOptions{}.base_position_bits;
-  bool no_update = false;  // EncodeOptions::lifted = false
+  bool no_update = false;  // --transform butterfly
   int base_normal_bits = EncodeOptions{}.base_normal_bits;
   double tangent_weight = EncodeOptions{}.tangent_weight;
   int levels = 0;

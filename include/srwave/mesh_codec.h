@@ -34,6 +34,15 @@
 
 namespace srwave {
 
+enum class WaveletTransform : uint8_t {
+  kLifted,     // the lifted Butterfly (the default)
+  kButterfly,  // the plain Butterfly (`--no-update`)
+  // Both, and the one kept that leaves the smaller error against the SR input at a byte
+  // budget (the normal error plus τ^2 times the tangential one, as the allocation weighs them),
+  // else (a PSNR target, or no budget) the smaller file; ties go to the lifted one.
+  kAuto,
+};
+
 struct EncodeOptions {
   BorderRule border = BorderRule::kPBSym;
   SegmentOptions segment;  // level -1: automatic (J - 3, at least 0), clusters 2
@@ -57,12 +66,12 @@ struct EncodeOptions {
   // k bits a vertex (docs/codec.md, step 2). -1: automatic, 0 or round(log2(1/τ)) chosen with
   // the Draco bits; 0: none; else k, at most 8.
   int base_normal_bits = -1;
-  // The lifted Butterfly (container version 7 with one stream, 8 with several): an update step
-  // gives every even vertex a share of its edges' details, so each coarse level is a local
-  // average of the finer one rather than a subsample (docs/wavelet.md). With several streams
-  // only the details of a vertex's own stream update it, so patches still decode alone. False:
-  // the plain Butterfly.
-  bool lifted = true;
+  // kLifted, the lifted Butterfly (container version 7 with one stream, 8 with several): an
+  // update step gives every even vertex a share of its edges' details, so each coarse level is a
+  // local average of the finer one rather than a subsample (docs/wavelet.md). With several
+  // streams only the details of a vertex's own stream update it, so patches still decode alone.
+  // kButterfly: the plain Butterfly. kAuto: both, and the better file kept (twice the time).
+  WaveletTransform transform = WaveletTransform::kLifted;
   // Budgets (at most one): the file's size in bytes, or the smallest file whose PSNR against the
   // SR input (vertex RMS, bbox-diagonal peak) reaches target_psnr. None: the whole stream.
   uint64_t max_bytes = 0;
@@ -99,7 +108,7 @@ struct EncodedMesh {
   std::vector<double> level_weights;                 // w_j, j = 1..J
   double tangent_weight = 1;                         // τ as stored (f32)
   int base_position_bits = 0, base_normal_bits = 0;  // the base mesh's precision (chosen)
-  bool lifted = false;  // the lifted Butterfly was used (EncodeOptions::lifted)
+  bool lifted = false;  // the lifted Butterfly was used (EncodeOptions::transform)
   uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0, coefficient_bytes = 0,
            container_bytes = 0;  // container: magic, index and the distortion table
   std::vector<StreamSummary> streams;

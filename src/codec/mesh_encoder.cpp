@@ -134,7 +134,7 @@ class Encoder {
   const EncodeOptions& o_;
   // The lifted transform (format version 8: with several streams each odd vertex updates only
   // the ends of its edge in its own stream).
-  bool lifted_ = o_.lifted;
+  bool lifted_ = o_.transform == WaveletTransform::kLifted;
   // The lifting of this file's transform: the update with the lifted Butterfly, restricted to
   // each stream when there are several (prepare_patches made them).
   LiftingOptions lifting() const {
@@ -697,12 +697,68 @@ Result<EncodedMesh> Encoder::run() {
   return out;
 }
 
+// The error of a reconstruction against the caller's positions as the allocation weighs it:
+// along the SR input's vertex normal in full, within the tangent plane times τ^2 (a tangential
+// error barely moves the surface: EncodeOptions::tangent_weight).
+double weighted_error(const EncodedMesh& e, std::span<const Vec3d> positions,
+                      std::span<const Vec3d> normals) {
+  const double tau2 = e.tangent_weight * e.tangent_weight;
+  double sum = 0;
+  for (size_t v = 0; v < e.reconstruction.size(); ++v) {
+    const uint32_t u = e.input_vertex[v];
+    const Vec3d d = e.reconstruction[v] - positions[u];
+    const double all = squared_norm(d), along = dot(d, normals[u]);
+    sum += std::isfinite(along) ? along * along + tau2 * (all - along * along) : all;
+  }
+  return sum;
+}
+
+// WaveletTransform::kAuto: both transforms coded, the better file kept. Which one is better
+// depends on the mesh and the rate (on fandisk the plain one at high rates: docs/codec.md), so
+// only coding both tells. A transform that fails (a budget below its fixed part) leaves the
+// other; if both fail, the lifted one's error is returned.
+Result<EncodedMesh> encode_best_transform(const SrHierarchy& hierarchy,
+                                          std::span<const Vec3d> positions,
+                                          const EncodeOptions& options) {
+  EncodeOptions o = options;
+  const bool by_error = o.max_bytes > 0;
+  o.reconstruct = o.reconstruct || by_error;
+  o.transform = WaveletTransform::kLifted;
+  auto lifted = Encoder(hierarchy, positions, o).run();
+  o.transform = WaveletTransform::kButterfly;
+  auto plain = Encoder(hierarchy, positions, o).run();
+  if (!plain) return lifted;
+  if (!lifted) return plain;
+  bool plain_better = plain->file.size() < lifted->file.size();
+  if (by_error) {
+    const std::vector<Vec3d> normals =
+        vertex_normals(positions, level_triangles(hierarchy, hierarchy.levels()));
+    plain_better =
+        weighted_error(*plain, positions, normals) < weighted_error(*lifted, positions, normals);
+  }
+  EncodedMesh best = std::move(plain_better ? *plain : *lifted);
+  if (!options.reconstruct) best.reconstruction = {};
+  // The time of both codings.
+  const EncodedMesh::Seconds& other = (plain_better ? *lifted : *plain).seconds;
+  best.seconds.base += other.base;
+  best.seconds.segment += other.segment;
+  best.seconds.analyze += other.analyze;
+  best.seconds.entropy += other.entropy;
+  best.seconds.allocate += other.allocate;
+  best.seconds.total += other.total;
+  return best;
+}
+
 }  // namespace
 
 Result<EncodedMesh> encode_mesh(const SrHierarchy& hierarchy, std::span<const Vec3d> positions,
                                 const EncodeOptions& options) {
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  return arena.execute([&] { return Encoder(hierarchy, positions, options).run(); });
+  return arena.execute([&]() -> Result<EncodedMesh> {
+    if (options.transform == WaveletTransform::kAuto)
+      return encode_best_transform(hierarchy, positions, options);
+    return Encoder(hierarchy, positions, options).run();
+  });
 }
 
 }  // namespace srwave
