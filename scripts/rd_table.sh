@@ -17,11 +17,11 @@ runs=(
   "bunny00|bunny00|"
   "lion-head|lion-head|--base-vertices 500 --levels 4 --base-max-error 0.5"
   "elephant|elephant|"
-  "fandisk|fandisk|--base-vertices 100 --levels 5"
+  "fandisk|fandisk|--base-vertices 100 --levels 6"
   "camel|camel|--remesh never"
   "camel-remeshed|camel|--base-vertices 825 --levels 4 --base-max-error 0.5"
 )
-common="--clusters 1 --bpv 0.25,0.5,1,1.5,2,3,4,6,8,12,16,24,32 --full --draco"
+common="--clusters 1 --transform auto --bpv 0.25,0.5,1,1.5,2,3,4,6,8,12,16,24,32 --full --draco"
 common+=" --draco-bits 6,7,8,9,10,11,12,13,14"
 # The code the runs use (the build above is of the working tree).
 codec_state=$(git rev-parse --short HEAD)
@@ -87,8 +87,10 @@ print("```\n")
 print(f"Codec: commit {state}. All other options are the defaults of `srwave encode` (PB-SYM")
 print("border rule, automatic segmentation level, 16 quantisation bits, automatic base-mesh bits,")
 print("tangent weight 1/8) and of the remesher. `--clusters 1`: one roughness cluster, so the")
-print("segmentation makes no patch borders. How these options were chosen, and why some rows")
-print("fail: [rd_settings.md](rd_settings.md).\n")
+print("segmentation makes no patch borders. `--transform auto`: each rate is coded with the lifted")
+print("and the plain Butterfly and the file with the smaller weighted error against the SR mesh")
+print("kept (the transforms chosen are listed below the tables). How these options were chosen,")
+print("and why some rows fail: [rd_settings.md](rd_settings.md).\n")
 print("PSNR: symmetric surface distance to the original input (the larger RMS of the two")
 print("directions; peak: the input's bounding-box diagonal; `include/srwave/metrics.h`), the same")
 print("sample count for every point of a mesh. Bytes: the whole `.srw` file (header, Draco base")
@@ -134,6 +136,14 @@ for n, j in runs.items():
     fixed = {m.group(2) for m in notes if m}
     if rates:
         print(f"- {n}: {rates} bpv (fixed part {', '.join(sorted(fixed))} bytes)")
+
+print("\nTransforms `--transform auto` chose (rates in bpv; `full`: the whole stream):\n")
+for n, j in runs.items():
+    chosen = {}
+    for r in j["rows"]:
+        if r["codec"] == "srwave":
+            chosen.setdefault(r.get("transform", "?"), []).append(r["param"])
+    print(f"- {n}: " + "; ".join(f"{t} at {', '.join(p)}" for t, p in chosen.items()))
 
 print("\n## Curves\n")
 print("PSNR against the input (solid) and, for srwave, the vertex PSNR against the SR mesh it")
