@@ -672,8 +672,8 @@ TEST(MeshCodec, OnePatchIsOneStream) {
 
 // One cluster takes the lifted Butterfly: its files decode to the encoder's reconstruction at
 // every budget, the whole stream within the quantisation floor (the base's error now spreads
-// through the synthesis, but the base is coded finely enough); lifted = false (--no-update)
-// gives the plain one.
+// through the synthesis, but the base is coded finely enough); the plain Butterfly
+// (WaveletTransform::kButterfly, --no-update) gives the plain one.
 TEST(MeshCodec, OneClusterTakesTheLiftedButterfly) {
   for (uint64_t budget : {uint64_t{0}, uint64_t{2500}, uint64_t{8000}}) {
     auto e = encode_mesh(sample().hierarchy, sample().positions, one_cluster(budget));
@@ -707,17 +707,20 @@ TEST(MeshCodec, OneClusterTakesTheLiftedButterfly) {
   EXPECT_EQ(d->positions, p->reconstruction);
 }
 
-// WaveletTransform::kAuto: the file is one of the two transforms' own, the one whose
-// reconstruction is nearer the SR input at a byte budget (by the allocation's weighing of the
-// normal and tangential errors), else the smaller one. On a noisy cube
-// (flat faces and sharp edges, like fandisk) the lifted Butterfly wins below the whole stream's
-// size and the plain one at budgets the whole stream fits in, so both choices are exercised.
+// WaveletTransform::kAuto: the file is one of the two transforms' own. Under a budget that cuts
+// a stream, the one whose reconstruction is nearer the SR input (by the allocation's weighing of
+// the normal and tangential errors); else (no budget, whole streams, a PSNR target) the smaller
+// one. On a noisy cube (flat faces and sharp edges, like fandisk) the plain Butterfly wins some
+// budgets and the lifted one others, so both choices are exercised.
 TEST(MeshCodec, AutoTransformKeepsTheBetterCoding) {
   SrMesh cube = testing::subdivide(shapes::cube(), 5, Predictor::kLazy);
   testing::add_noise(cube.positions, 0.002, 5);
-  auto coded = [&](EncodeOptions o, WaveletTransform t) {
+  auto encode = [&](EncodeOptions o, WaveletTransform t) {
     o.transform = t;
-    auto e = encode_mesh(cube.hierarchy, cube.positions, o);
+    return encode_mesh(cube.hierarchy, cube.positions, o);
+  };
+  auto coded = [&](EncodeOptions o, WaveletTransform t) {
+    auto e = encode(o, t);
     EXPECT_TRUE(e.ok()) << e.error().message;
     return e ? std::move(*e) : EncodedMesh{};
   };
@@ -739,25 +742,33 @@ TEST(MeshCodec, AutoTransformKeepsTheBetterCoding) {
     }
     return sum;
   };
+  auto whole = [](const EncodedMesh& e) {
+    for (const StreamSummary& s : e.streams)
+      if (s.coded_bytes != s.full_bytes) return false;
+    return true;
+  };
   std::map<bool, int> chosen;
   for (uint64_t budget : {uint64_t{0}, uint64_t{1500}, uint64_t{3000}, uint64_t{6000},
-                          uint64_t{12000}, uint64_t{24000}, uint64_t{48000}}) {
-    const EncodeOptions o = one_cluster(budget);
+                          uint64_t{12000}, uint64_t{24000}}) {
+    EncodeOptions o = one_cluster(budget);
     const EncodedMesh lifted = coded(o, WaveletTransform::kLifted);
     const EncodedMesh plain = coded(o, WaveletTransform::kButterfly);
     const EncodedMesh best = coded(o, WaveletTransform::kAuto);
+    const bool by_size = budget == 0 || (whole(lifted) && whole(plain));
     const bool plain_better =
-        budget ? error(plain) < error(lifted) : plain.file.size() < lifted.file.size();
+        by_size ? plain.file.size() < lifted.file.size() : error(plain) < error(lifted);
     const EncodedMesh& expected = plain_better ? plain : lifted;
     EXPECT_EQ(best.file, expected.file) << budget;
     EXPECT_EQ(best.lifted, !plain_better) << budget;
     EXPECT_EQ(best.reconstruction, expected.reconstruction) << budget;
     ++chosen[best.lifted];
+    o.threads = 1;  // the same choice and bytes on one thread
+    EXPECT_EQ(coded(o, WaveletTransform::kAuto).file, best.file) << budget;
   }
   EXPECT_GT(chosen[true], 0);
   EXPECT_GT(chosen[false], 0);
   // Without the reconstruction: the same choice and file.
-  EncodeOptions o = one_cluster(24000);
+  EncodeOptions o = one_cluster(6000);
   o.reconstruct = false;
   const EncodedMesh quick = coded(o, WaveletTransform::kAuto);
   EXPECT_TRUE(quick.reconstruction.empty());
@@ -770,6 +781,26 @@ TEST(MeshCodec, AutoTransformKeepsTheBetterCoding) {
   const EncodedMesh plain = coded(o, WaveletTransform::kButterfly);
   EXPECT_EQ(coded(o, WaveletTransform::kAuto).file,
             (plain.file.size() < lifted.file.size() ? plain : lifted).file);
+  // Budgets near the fixed parts (the two transforms' base meshes differ): where only one
+  // transform fits, auto gives its file; where neither does, the error is the budget's.
+  int one_fits = 0;
+  for (uint64_t budget = 200; budget < 400 && one_fits == 0; ++budget) {
+    const EncodeOptions b = one_cluster(budget);
+    auto l = encode(b, WaveletTransform::kLifted), p = encode(b, WaveletTransform::kButterfly);
+    auto best = encode(b, WaveletTransform::kAuto);
+    ASSERT_EQ(best.ok(), l.ok() || p.ok()) << budget;
+    if (!best) {
+      EXPECT_EQ(best.error().code, ErrorCode::kInvalidArgument) << budget;
+    } else if (l.ok() != p.ok()) {
+      EXPECT_EQ(best->file, (l ? *l : *p).file) << budget;
+      ++one_fits;
+    }
+  }
+  EXPECT_GT(one_fits, 0);
+  // An unknown transform is refused.
+  o = one_cluster(6000);
+  o.transform = static_cast<WaveletTransform>(7);
+  EXPECT_FALSE(encode_mesh(cube.hierarchy, cube.positions, o).ok());
 }
 
 // A mesh of two parts makes two patches even with one cluster: the lifted Butterfly, each

@@ -165,6 +165,32 @@ TEST(RdCli, RemeshFlagRemeshesAnSrInput) {
   EXPECT_GT(j["floor"]["psnr_db"].get<double>(), 40);  // finite: the SR mesh is a new surface
 }
 
+// --transform reaches every srwave point: the JSON rows name the transform coded, the text
+// lists auto's choices, and each auto point is the lifted or the plain run's at that rate.
+TEST(RdCli, TransformOptionReachesEveryPoint) {
+  const std::string dir = temp_dir();
+  std::map<std::string, nlohmann::json> rows;
+  for (const char* t : {"lifted", "butterfly", "auto"}) {
+    const auto r = run_cli({"rd", sr_sphere_file(), "--bpv", "1,4", "--full", "--transform", t,
+                            "--samples", "20000", "-o", dir + "/rd-" + t + ".csv", "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    rows[t] = nlohmann::json::parse(r.out)["rows"];
+    ASSERT_EQ(rows[t].size(), 3u) << t;
+  }
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(rows["lifted"][i]["transform"], "lifted butterfly");
+    EXPECT_EQ(rows["butterfly"][i]["transform"], "butterfly");
+    const nlohmann::json& a = rows["auto"][i];
+    const std::string kept = a["transform"] == "butterfly" ? "butterfly" : "lifted";
+    EXPECT_EQ(a["bytes"], rows[kept][i]["bytes"]) << i;
+    EXPECT_EQ(a["psnr_sr_db"], rows[kept][i]["psnr_sr_db"]) << i;
+  }
+  const auto text = run_cli({"rd", sr_sphere_file(), "--bpv", "1", "--transform", "auto",
+                             "--samples", "20000", "-o", dir + "/rd-text.csv"});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("transform chosen (--transform auto): 1: "), std::string::npos);
+}
+
 TEST(RdCli, BadRateListsAreUsageErrors) {
   const std::string csv = temp_dir() + "/rd.csv";
   for (const char* list : {"1,x", "1,,2", "-1", "0", "2,", "nan"}) {

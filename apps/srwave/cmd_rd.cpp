@@ -516,7 +516,7 @@ int run_rd(const RdArgs& a) {
     for (const RdPoint& p : points)
       if (p.codec == "srwave")
         chosen += fmt::format("{}{}: {}", chosen.empty() ? "" : ", ", p.param,
-                              p.lifted ? "lifted" : "butterfly");
+                              p.lifted ? "lifted butterfly" : "butterfly");
     fmt::print("transform chosen (--transform auto): {}\n", chosen);
   }
   for (const Match& m : matches)
