@@ -158,6 +158,13 @@ TEST(CodecCli, TransformOption) {
   EXPECT_NE(file["lifted"], file["butterfly"]);
   EXPECT_EQ(file["no-update"], file["butterfly"]);
   EXPECT_TRUE(file["auto"] == file["lifted"] || file["auto"] == file["butterfly"]);
+  // The text report names the transform coded, and says when auto chose it.
+  auto text = run_cli({"encode", sr_sample(), "-o", dir + "/tr.srw", "--transform", "butterfly"});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("coding:  Butterfly, border rule pbsym"), std::string::npos) << text.out;
+  text = run_cli({"encode", sr_sample(), "-o", dir + "/tr.srw", "--transform", "auto"});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("Butterfly (chosen by --transform auto)"), std::string::npos) << text.out;
   EXPECT_EQ(
       run_cli({"encode", sr_sample(), "-o", dir + "/bad.srw", "--transform", "haar"}).exit_code, 2);
   EXPECT_EQ(run_cli({"encode", sr_sample(), "-o", dir + "/bad.srw", "--transform", "lifted",

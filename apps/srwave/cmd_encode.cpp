@@ -87,6 +87,12 @@ int run_encode(const EncodeArgs& a) {
       "container {} B, {} layers\n",
       e.header_bytes, e.base_bytes, e.segmentation_bytes, e.coefficient_bytes, e.container_bytes,
       e.layers);
+  fmt::print(
+      "coding:  {}{}, border rule {}, tangent weight {:g}, base mesh at {} Draco bits{}\n",
+      e.lifted ? "lifted Butterfly" : "Butterfly",
+      o.transform == WaveletTransform::kAuto ? " (chosen by --transform auto)" : "",
+      border_rule_name(o.border), e.tangent_weight, e.base_position_bits,
+      e.base_normal_bits ? fmt::format(", normals refined by {} bits", e.base_normal_bits) : "");
   if (measured)
     fmt::print(
         "quality: PSNR {:.2f} dB against the SR mesh{}\n", psnr,
