@@ -51,7 +51,7 @@ int run_srw_info(const std::string& path, bool json) {
         {"tangent_weight", s.tangent_weight},
         {"base_position_bits", s.base_position_bits},
         {"base_normal_bits", s.base_normal_bits},
-        {"transform", s.lifted ? "lifted butterfly" : "butterfly"},
+        {"transform", transform_name(s.lifted)},
         {"chunks",
          {{"header", s.header_bytes},
           {"base_mesh", s.base_bytes},

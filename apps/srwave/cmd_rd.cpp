@@ -468,7 +468,7 @@ int run_rd(const RdArgs& a) {
       if (p.codec == "srwave") {
         r["psnr_sr_db"] = finite_or_null(p.psnr_sr);
         r["decode_deviation_rel"] = p.decode_deviation;
-        r["transform"] = p.lifted ? "lifted butterfly" : "butterfly";
+        r["transform"] = transform_name(p.lifted);
       }
       rows.push_back(std::move(r));
     }
@@ -515,8 +515,8 @@ int run_rd(const RdArgs& a) {
     std::string chosen;
     for (const RdPoint& p : points)
       if (p.codec == "srwave")
-        chosen += fmt::format("{}{}: {}", chosen.empty() ? "" : ", ", p.param,
-                              p.lifted ? "lifted butterfly" : "butterfly");
+        chosen +=
+            fmt::format("{}{}: {}", chosen.empty() ? "" : ", ", p.param, transform_name(p.lifted));
     fmt::print("transform chosen (--transform auto): {}\n", chosen);
   }
   for (const Match& m : matches)

@@ -45,8 +45,8 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
       sub->add_option("--transform", a->transform,
                       "lifted: the lifted Butterfly, whose update step averages each coarser "
                       "level (within each patch's stream); butterfly: the plain one; auto: "
-                      "both, keeping the file with the smaller error at a byte budget, else "
-                      "the smaller file (twice the encoding time)")
+                      "both, keeping the file with the smaller error under a byte budget that "
+                      "cuts a stream, else the smaller file (twice the encoding time)")
           ->capture_default_str()
           ->check(CLI::IsMember({"lifted", "butterfly", "auto"}));
   sub->add_flag("--no-update", a->no_update, "the plain Butterfly: --transform butterfly")
@@ -107,6 +107,10 @@ nlohmann::json finite_or_null(double x) {
   return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
 }
 
+const char* transform_name(bool lifted) {
+  return lifted ? "lifted butterfly" : "butterfly";
+}
+
 std::string stream_name(uint32_t stream) {
   if (stream == kGlobalStream) return "global";
   if (stream == kBorderStream) return "border";
@@ -139,7 +143,7 @@ nlohmann::json encoded_json(const EncodedMesh& e) {
           {"tangent_weight", e.tangent_weight},
           {"base_position_bits", e.base_position_bits},
           {"base_normal_bits", e.base_normal_bits},
-          {"transform", e.lifted ? "lifted butterfly" : "butterfly"},
+          {"transform", transform_name(e.lifted)},
           {"layers", e.layers},
           {"estimated_distortion", e.estimated_distortion},
           {"parts",

@@ -39,6 +39,9 @@ Result<CodecInput> load_codec_input(const CodecArgs& a);
 // JSON null for NaN and infinities (JSON has no such numbers).
 nlohmann::json finite_or_null(double x);
 
+// "lifted butterfly" or "butterfly": the transform a file codes, as reports name it.
+const char* transform_name(bool lifted);
+
 // "global", "border" or "patch N".
 std::string stream_name(uint32_t stream);
 

@@ -37,9 +37,10 @@ namespace srwave {
 enum class WaveletTransform : uint8_t {
   kLifted,     // the lifted Butterfly (the default)
   kButterfly,  // the plain Butterfly (`--no-update`)
-  // Both, and the one kept that leaves the smaller error against the SR input at a byte
-  // budget (the normal error plus τ^2 times the tangential one, as the allocation weighs them),
-  // else (a PSNR target, or no budget) the smaller file; ties go to the lifted one.
+  // Both, and the one kept that leaves the smaller error against the SR input under a byte
+  // budget that cuts a stream (the normal error plus τ^2 times the tangential one, as the
+  // allocation weighs them), else (no budget, a PSNR target, or a budget both whole streams fit
+  // in) the smaller file; ties go to the lifted one.
   kAuto,
 };
 

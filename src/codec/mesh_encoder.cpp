@@ -11,7 +11,6 @@
 
 #include "codec/codec_payloads.h"
 #include "hierarchy/fresh_array.h"
-#include "srwave/format.h"
 
 namespace srwave::codec {
 namespace {
