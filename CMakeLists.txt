@@ -88,7 +88,8 @@ add_library(srwave_segment
   src/segment/roughness.cpp
   src/segment/kmeans.cpp
   src/segment/region_growing.cpp
-  src/segment/segment.cpp)
+  src/segment/segment.cpp
+  src/segment/creases.cpp)
 target_include_directories(srwave_segment PRIVATE src)
 target_link_libraries(srwave_segment PUBLIC srwave_wavelet)
 

@@ -4,13 +4,16 @@
 
 #include <fstream>
 #include <limits>
+#include <numbers>
 
+#include "remesh/maps.h"
 #include "remesh/remesh_internal.h"
 #include "shapes.h"
 #include "sr_test_util.h"
 #include "srwave/hierarchy.h"
 #include "srwave/mesh_io.h"
 #include "srwave/remesh.h"
+#include "srwave/segment.h"
 #include "srwave/topology.h"
 #include "test_support.h"
 
@@ -121,6 +124,75 @@ TEST(RemeshMaps, EveryInputVertexLiesOverTheBase) {
     }
     EXPECT_LE(reversed, input.triangles.size() / 100);
   }
+}
+
+// A crease through the removed vertex splits its ring into two half-disks: the crease's two ends
+// land on the x axis exactly (angle 0 and pi), so points on the crease stay on the new crease edge.
+TEST(RemeshMaps, CreaseRingFlattensOntoTheAxis) {
+  // A planar ring of six around the origin, its crease ends 1 and 4 120 degrees apart (one side
+  // 120 degrees, the other 240).
+  std::vector<Vec3d> p(7);
+  const double degrees[6] = {0, 40, 80, 120, 200, 280};
+  for (int k = 0; k < 6; ++k) {
+    const double a = degrees[k] * std::numbers::pi / 180;
+    p[k + 1] = {std::cos(a), std::sin(a), 0};
+  }
+  std::vector<std::array<uint32_t, 2>> link;
+  for (uint32_t k = 0; k < 6; ++k) link.push_back({k + 1, (k + 1) % 6 + 1});
+  auto position = [&](uint32_t v) { return p[v]; };
+  std::vector<remesh_detail::FlatVertex> flat;
+  ASSERT_TRUE(remesh_detail::flatten_ring(0, link, position, &flat, 1, 4));
+  ASSERT_EQ(flat.size(), 7u);
+  auto find = [&](uint32_t id) {
+    for (const auto& f : flat)
+      if (f.id == id) return f;
+    return remesh_detail::FlatVertex{kNoIndex, 0, 0};
+  };
+  EXPECT_EQ(find(1).y, 0.0);
+  EXPECT_GT(find(1).x, 0.0);
+  EXPECT_EQ(find(4).y, 0.0);
+  EXPECT_LT(find(4).x, 0.0);
+  for (uint32_t v : {2u, 3u}) EXPECT_GT(find(v).y, 0.0) << v;  // one side above the axis
+  for (uint32_t v : {5u, 6u}) EXPECT_LT(find(v).y, 0.0) << v;  // the other below
+  // Without the crease the ring keeps its angles (its total is 360 degrees): 4 is off the axis.
+  ASSERT_TRUE(remesh_detail::flatten_ring(0, link, position, &flat));
+  EXPECT_GT(std::abs(find(4).y), 0.1);
+}
+
+// Creases: a linearly subdivided cube, remeshed with its 90-degree edges as creases, keeps them
+// as chains of base edges, puts every new vertex on them onto the cube's edges, and its SR mesh
+// is the cube (no face cuts a corner or an edge); without creases the SR faces cut across them.
+TEST(RemeshCreases, CubeIsExactWithCreases) {
+  const testing::SrMesh fine = testing::subdivide(shapes::cube(), 3, Predictor::kLazy);
+  const TriMesh input = finest_mesh(fine.hierarchy, fine.positions);
+  RemeshOptions o;
+  o.base_vertices = 26;
+  o.levels = 3;
+  o.crease_angle_degrees = 30;
+  // The vertices on the creases go to the crease, not along the normal of the (global)
+  // prediction: fewer normal coefficients.
+  const RemeshResult creased =
+      remesh_and_check(input, {.min_psnr = 150, .min_normal_share = 0.8}, o);
+  EXPECT_LT(creased.report.distance.hausdorff, 1e-9);
+  // Every SR vertex with two coordinates at 0 or 1 is on a cube edge; those on base crease edges
+  // (the segmentation of the codec finds them again) are all of that kind.
+  std::vector<std::array<uint32_t, 2>> edges;
+  const std::vector<uint8_t> crease =
+      crease_base_edges(creased.hierarchy, creased.positions, 30, &edges);
+  EXPECT_GE(std::count(crease.begin(), crease.end(), 1), 12);
+  auto on_cube_edge = [](const Vec3d& q) {
+    auto at_side = [](double c) { return std::abs(c) < 1e-12 || std::abs(c - 1) < 1e-12; };
+    return at_side(q.x) + at_side(q.y) + at_side(q.z) >= 2;
+  };
+  for (size_t e = 0; e < edges.size(); ++e)
+    if (crease[e]) {
+      EXPECT_TRUE(on_cube_edge(creased.positions[edges[e][0]]));
+      EXPECT_TRUE(on_cube_edge(creased.positions[edges[e][1]]));
+    }
+  o.crease_angle_degrees = 0;
+  auto plain = remesh(input, o);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  EXPECT_GT(plain->report.distance.hausdorff, 1e-3);
 }
 
 // The collapse error bound: a thin spike keeps base vertices, so every input vertex stays within

@@ -294,6 +294,59 @@ TEST(Segment, RejectsBadArguments) {
   EXPECT_EQ(run(sr).level, 0);
 }
 
+// Crease patches: a cube subdivided linearly bends by 90 degrees along its 12 edges only, so its
+// six sides (two base faces each) are the patches; a smooth sphere has one; bad arguments fail.
+TEST(SegmentCreases, CubeSidesAreThePatches) {
+  const SrMesh cube = testing::subdivide(shapes::cube(), 3, Predictor::kLazy);
+  std::vector<std::array<uint32_t, 2>> edges;
+  const std::vector<uint8_t> crease = crease_base_edges(cube.hierarchy, cube.positions, 30, &edges);
+  ASSERT_EQ(edges.size(), 18u);  // 12 cube edges and 6 side diagonals
+  EXPECT_EQ(std::count(crease.begin(), crease.end(), 1), 12);
+  for (size_t e = 0; e < edges.size(); ++e) {
+    // A cube edge joins corners that differ in one coordinate, a diagonal in two.
+    const Vec3d d = cube.positions[edges[e][0]] - cube.positions[edges[e][1]];
+    const int differ = (d.x != 0) + (d.y != 0) + (d.z != 0);
+    EXPECT_EQ(crease[e] != 0, differ == 1) << "edge " << e;
+  }
+  auto s = segment_by_creases(cube.hierarchy, cube.positions, 30);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ(s->level, 0);
+  EXPECT_EQ(s->patch_count(), 6u);
+  const std::vector<Tri>& faces = cube.hierarchy.base_triangles;
+  for (uint32_t f = 0; f < faces.size(); ++f)
+    for (uint32_t g = 0; g < faces.size(); ++g) {
+      // Two base faces share a patch exactly when they lie in one side (a common coordinate).
+      const Vec3d nf = cross(cube.positions[faces[f][1]] - cube.positions[faces[f][0]],
+                             cube.positions[faces[f][2]] - cube.positions[faces[f][0]]);
+      const Vec3d ng = cross(cube.positions[faces[g][1]] - cube.positions[faces[g][0]],
+                             cube.positions[faces[g][2]] - cube.positions[faces[g][0]]);
+      EXPECT_EQ(s->face_patch[f] == s->face_patch[g], dot(nf, ng) > 0) << f << " " << g;
+    }
+  // A steeper threshold than the cube's bend finds no crease.
+  auto none = segment_by_creases(cube.hierarchy, cube.positions, 95);
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(none->patch_count(), 1u);
+  const SrMesh sphere = noisy_sphere(3, 0.0, 2.0);
+  auto smooth = segment_by_creases(sphere.hierarchy, sphere.positions, 30);
+  ASSERT_TRUE(smooth.ok());
+  EXPECT_EQ(smooth->patch_count(), 1u);
+
+  EXPECT_EQ(segment_by_creases(cube.hierarchy, cube.positions, 0).error().code,
+            ErrorCode::kInvalidArgument);
+  EXPECT_EQ(segment_by_creases(cube.hierarchy, cube.positions, 180).error().code,
+            ErrorCode::kInvalidArgument);
+  EXPECT_EQ(
+      segment_by_creases(cube.hierarchy, std::span(cube.positions).first(10), 30).error().code,
+      ErrorCode::kInvalidMesh);
+  std::vector<Vec3d> bad = cube.positions;
+  bad.back().y = std::nan("");
+  EXPECT_EQ(segment_by_creases(cube.hierarchy, bad, 30).error().code, ErrorCode::kInvalidMesh);
+  auto flat = build_hierarchy(shapes::cube().triangles, 8, 0);
+  ASSERT_TRUE(flat.ok());
+  EXPECT_EQ(segment_by_creases(*flat, shapes::cube().positions, 30).error().code,
+            ErrorCode::kNotSemiRegular);
+}
+
 // ---- CLI ----
 
 std::string write_sr(const SrMesh& sr, const std::string& path) {

@@ -22,6 +22,7 @@ struct RemeshArgs {
   uint32_t base_vertices = 0;
   size_t samples = 0;
   double base_max_error = -1;  // percent of the diagonal; < 0: the library's default
+  double creases = 0;          // crease angle in degrees; 0: none
   int threads = 0;
   bool json = false, no_flips = false, no_evaluate = false, no_capture = false;
 };
@@ -148,6 +149,7 @@ int run_remesh(const RemeshArgs& args) {
   options.levels = args.levels;
   options.base_vertices = args.base_vertices;
   if (args.base_max_error >= 0) options.base_max_error = args.base_max_error / 100;
+  options.crease_angle_degrees = args.creases;
   options.error_samples = args.samples;
   options.threads = args.threads;
   options.flip_base_edges = !args.no_flips;
@@ -196,6 +198,11 @@ void add_remesh_command(CLI::App& app, CommandList& commands) {
                               "size, none with --base-vertices]",
                               100 * kDefaultBaseMaxError))
       ->check(CLI::Range(0.0, 100.0));
+  sub->add_option("--creases", args->creases,
+                  "keep creases: input edges whose faces bend by more than this many degrees "
+                  "stay chains of base edges, and the new vertices on them stay on the crease "
+                  "(0: none)")
+      ->check(CLI::Range(0.0, 180.0));
   sub->add_option("--samples", args->samples,
                   fmt::format("area samples per direction for the remeshing error [default: "
                               "metrics default, at most {}]",

@@ -64,6 +64,12 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "srwave remesh, whose automatic base size defaults to 0.5)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
+  sub->add_option("--creases", a->creases,
+                  "crease patches: base edges whose faces bend by more than this many degrees "
+                  "bound the patches (border rule pb: predicted along the creases, never across), "
+                  "and the remeshing keeps the input's creases on base edges (0: none, the "
+                  "roughness segmentation)")
+      ->check(CLI::Range(0.0, 180.0));
   sub->add_option("--remesh", a->remesh,
                   "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
                   "never (SR input only)")
@@ -82,6 +88,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   remesh.levels = a.levels;
   remesh.base_vertices = a.base_vertices;
   remesh.base_max_error = a.base_max_error / 100;
+  remesh.crease_angle_degrees = a.creases;
   remesh.evaluate = false;
   remesh.threads = a.threads;
   auto in = load_sr_input(a.input, remesh, *policy);
@@ -91,6 +98,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   o.border = *border;
   o.segment.clusters = a.clusters;
   o.segment.level = a.segment_level;
+  o.crease_angle_degrees = a.creases;
   o.quantization_bits = a.quantization_bits;
   o.base_position_bits = a.base_bits;
   o.base_normal_bits = a.base_normal_bits;

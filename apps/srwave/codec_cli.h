@@ -24,6 +24,7 @@ struct CodecArgs {
   int levels = 0;
   uint32_t base_vertices = 0;
   double base_max_error = 0;  // percent of the diagonal; 0: no bound
+  double creases = 0;         // crease angle in degrees; 0: none
 };
 // Registers IN and the options of CodecArgs on `sub`.
 void add_codec_options(CLI::App* sub, CodecArgs* a);

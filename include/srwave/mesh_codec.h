@@ -51,6 +51,12 @@ struct EncodeOptions {
   // top of segment.min_patch_faces): every patch adds a border whose rule costs rate, so a few
   // large patches compress better than many small ones. 0: segment.min_patch_faces alone.
   double min_patch_share = 1.0 / 16;
+  // > 0: patches between creases instead of the roughness segmentation (segment_by_creases: base
+  // edges whose finest edges bend by more than this many degrees bound them; level 0, one
+  // cluster); with the PB border rule the transform then predicts along the creases, never
+  // across them. Meant for SR meshes whose base edges follow the creases
+  // (RemeshOptions::crease_angle_degrees). 0: the roughness segmentation.
+  double crease_angle_degrees = 0;
   // Quantisation floor: the finest level's step is q = bbox diagonal / 2^quantization_bits;
   // coarser levels get q / w_j (w_j: synthesis gain weight). Everything is coded down to it.
   int quantization_bits = 16;

@@ -80,6 +80,14 @@ struct RemeshOptions {
   // A triangle whose smallest angle falls below this (where the prediction's does not) is
   // repaired like a folded one.
   double min_angle_degrees = 1.0;
+  // Creases: input edges whose two faces' normals differ by more than this many degrees (0: no
+  // creases). The base complex then keeps each crease as a chain of base edges (a crease vertex
+  // is removed only along its crease, its corners and ends never), the parameterisation keeps the
+  // crease on those edges, and the new vertices on them go to the crease itself (their parameter
+  // points); the others pierce only the input between the same creases. With the codec's crease
+  // patches (EncodeOptions::crease_angle_degrees) the transform then predicts along the creases
+  // and never across them (docs/remesh.md, "Creases").
+  double crease_angle_degrees = 0;
   bool flip_base_edges = true;  // raise the base triangles' angles by edge flips
   // Finest-level vertices move onto input vertices the SR surface misses by more than half an
   // edge (thin fins and spikes: camel's mouth), where the faces around them keep facing the input.

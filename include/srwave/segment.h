@@ -20,6 +20,7 @@
 // Every step is deterministic (no randomness, no dependence on thread count).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -80,6 +81,21 @@ Result<Segmentation> segment(const SrHierarchy& h, std::span<const Vec3d> coeffi
 // Precondition: 0 <= from <= to <= J and labels.size() == face_count[from]; else returns {}.
 std::vector<uint32_t> project_face_labels(const SrHierarchy& h, int from,
                                           std::span<const uint32_t> labels, int to);
+
+// Patches between creases (src/segment/creases.cpp), the alternative to the roughness
+// segmentation for piecewise smooth (CAD) surfaces: a base edge is a crease when at least half of
+// the finest-level edges along it bend (the angle between their two faces' normals) by more than
+// `crease_angle_degrees`, and the patches are the base faces connected across edges that are no
+// crease (level 0, one cluster; a surface with no crease is one patch). Errors: kNotSemiRegular
+// without levels, kInvalidMesh for a wrong-sized or non-finite position array,
+// kInvalidArgument for an angle outside (0, 180).
+Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Vec3d> positions,
+                                        double crease_angle_degrees);
+// The base edges (a < b, then the boundary's) and, per edge, whether it is a crease as above
+// (all 0 for a non-positive angle).
+std::vector<uint8_t> crease_base_edges(const SrHierarchy& h, std::span<const Vec3d> positions,
+                                       double crease_angle_degrees,
+                                       std::vector<std::array<uint32_t, 2>>* edges);
 
 // ---- The steps, exposed for tests and experiments. ----
 

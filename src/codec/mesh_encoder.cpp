@@ -79,7 +79,8 @@ Status MeshEncoder::prepare_patches() {
   if (o_.min_patch_share > 0)
     so.min_patch_faces = std::max(so.min_patch_faces,
                                   static_cast<size_t>(o_.min_patch_share * h.face_count[so.level]));
-  auto seg = segment(h, global_detail, so);
+  auto seg = o_.crease_angle_degrees > 0 ? segment_by_creases(h, target_, o_.crease_angle_degrees)
+                                         : segment(h, global_detail, so);
   if (!seg) return seg.error();
   segmentation_ = std::move(seg.value());
   // One patch (one cluster, or small patches merged): the same said at level 0 codes one stream

@@ -17,6 +17,8 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <span>
+#include <unordered_map>
 
 #include "maps.h"
 #include "remesh_internal.h"
@@ -51,6 +53,68 @@ void input_star(VertexIndex v, const SurfaceMesh& m, const InputIds& ids,
   }
 }
 
+// The input's creases (edges whose faces bend by more than the crease angle) as the collapses
+// change them: a crease vertex (two crease edges) may only be removed into one of its two crease
+// neighbours, which then takes over the crease edge to the other, so the base keeps every crease
+// as a chain of base edges; crease corners and ends (one, three or more crease edges) stay.
+// Based on: Lee et al., MAPS, 1998, section 3.4 (feature vertices removed only along features).
+class CreaseGraph {
+ public:
+  CreaseGraph() = default;
+  CreaseGraph(const TriMesh& input, double crease_angle_rad) {
+    if (!(crease_angle_rad > 0)) return;
+    neighbours_.resize(input.positions.size());
+    const double min_cos = std::cos(crease_angle_rad);
+    std::unordered_map<uint64_t, Vec3d> first_normal;  // edge -> normal of its first face
+    for (const Tri& t : input.triangles) {
+      const Vec3d n = normalized(cross(input.positions[t[1]] - input.positions[t[0]],
+                                       input.positions[t[2]] - input.positions[t[0]]));
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = t[k], b = t[(k + 1) % 3];
+        auto [it, inserted] = first_normal.emplace(key(a, b), n);
+        if (!inserted && dot(it->second, n) < min_cos) {
+          neighbours_[a].push_back(b);
+          neighbours_[b].push_back(a);
+        }
+      }
+    }
+  }
+  bool empty() const { return neighbours_.empty(); }
+  size_t degree(uint32_t v) const { return empty() ? 0 : neighbours_[v].size(); }
+  bool is_crease(uint32_t a, uint32_t b) const {
+    return !empty() &&
+           std::find(neighbours_[a].begin(), neighbours_[a].end(), b) != neighbours_[a].end();
+  }
+  // The crease neighbour of a degree-2 vertex other than `from`.
+  uint32_t other(uint32_t v, uint32_t from) const {
+    return neighbours_[v][0] == from ? neighbours_[v][1] : neighbours_[v][0];
+  }
+  // Whether removing `removed` into `kept` keeps the creases: `removed` is on none, or on one
+  // that runs through it to `kept` (then `wings`, the vertices of the triangles that vanish,
+  // must not hold its other end, whose crease edge to `kept` would merge with an edge there).
+  bool allows(uint32_t removed, uint32_t kept, std::span<const uint32_t> wings) const {
+    const size_t d = degree(removed);
+    if (d == 0) return true;
+    if (d != 2 || !is_crease(removed, kept)) return false;
+    const uint32_t end = other(removed, kept);
+    return std::find(wings.begin(), wings.end(), end) == wings.end();
+  }
+  // After the collapse: the crease kept -> removed -> end becomes kept -> end.
+  void collapse(uint32_t removed, uint32_t kept) {
+    if (degree(removed) != 2) return;
+    const uint32_t end = other(removed, kept);
+    std::replace(neighbours_[kept].begin(), neighbours_[kept].end(), removed, end);
+    std::replace(neighbours_[end].begin(), neighbours_[end].end(), removed, kept);
+    neighbours_[removed].clear();
+  }
+
+ private:
+  static uint64_t key(uint32_t a, uint32_t b) {
+    return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
+  }
+  std::vector<std::vector<uint32_t>> neighbours_;  // per input vertex: its crease neighbours
+};
+
 // Half-edge collapse: try the end point nearer to Lindstrom-Turk's optimal point first, then the
 // other; always a boundary end point over an interior one, so boundaries keep their input
 // vertices. A candidate is refused when a remaining triangle of the star would turn by more than
@@ -65,11 +129,13 @@ class EndpointPlacement {
   // `border`: per input vertex, whether it lies on the input's boundary. Collapses keep
   // boundaries, so a vertex stays on it or off it (cheaper than walking its star each time).
   EndpointPlacement(const CollapseMap* map, const std::vector<Vec3d>* input, InputIds ids,
-                    const std::vector<uint8_t>* border, double max_error)
+                    const std::vector<uint8_t>* border, const CreaseGraph* creases,
+                    double max_error)
       : map_(map),
         input_(input),
         ids_(ids),
         border_(*border),
+        creases_(*creases),
         max_error_sq_(max_error * max_error) {}
 
   template <class Profile>
@@ -77,18 +143,21 @@ class EndpointPlacement {
     const bool border0 = border_[ids_[profile.v0()]] != 0;
     const bool border1 = border_[ids_[profile.v1()]] != 0;
     const double before = star_min_angle_cos(profile);
+    auto allowed = [&](bool keep0) {
+      return keeps_creases(profile, keep0) && acceptable(profile, keep0, before);
+    };
     bool keep0 = true;  // first candidate: keep v0 (at p0), remove v1
     if (border0 != border1) {
       keep0 = border0;
-      if (acceptable(profile, keep0, before)) return keep0 ? profile.p0() : profile.p1();
+      if (allowed(keep0)) return keep0 ? profile.p0() : profile.p1();
       return boost::none;
     }
     const boost::optional<Point> best = optimal_(profile);
     if (best &&
         CGAL::squared_distance(*best, profile.p1()) < CGAL::squared_distance(*best, profile.p0()))
       keep0 = false;
-    if (acceptable(profile, keep0, before)) return keep0 ? profile.p0() : profile.p1();
-    if (acceptable(profile, !keep0, before)) return !keep0 ? profile.p0() : profile.p1();
+    if (allowed(keep0)) return keep0 ? profile.p0() : profile.p1();
+    if (allowed(!keep0)) return !keep0 ? profile.p0() : profile.p1();
     return boost::none;
   }
 
@@ -106,6 +175,20 @@ class EndpointPlacement {
       before = std::max(before, min_angle_cos(to_vec(m.point(t.v0)), to_vec(m.point(t.v1)),
                                               to_vec(m.point(t.v2))));
     return before;
+  }
+
+  // The crease graph's rule (CreaseGraph::allows); a boundary vertex on a crease stays.
+  template <class Profile>
+  bool keeps_creases(const Profile& profile, bool keep0) const {
+    if (creases_.empty()) return true;
+    const uint32_t removed = ids_[keep0 ? profile.v1() : profile.v0()];
+    const uint32_t kept = ids_[keep0 ? profile.v0() : profile.v1()];
+    if (creases_.degree(removed) > 0 && border_[removed]) return false;
+    uint32_t wings[2];
+    size_t n = 0;
+    if (profile.left_face_exists()) wings[n++] = ids_[profile.vL()];
+    if (profile.right_face_exists()) wings[n++] = ids_[profile.vR()];
+    return creases_.allows(removed, kept, std::span<const uint32_t>(wings, n));
   }
 
   template <class Profile>
@@ -171,6 +254,7 @@ class EndpointPlacement {
   const std::vector<Vec3d>* input_;
   InputIds ids_;
   const std::vector<uint8_t>& border_;
+  const CreaseGraph& creases_;
   double max_error_sq_;
   mutable std::vector<uint32_t> points_;
   mutable std::vector<Kernel::Triangle_3> fan_;
@@ -183,6 +267,7 @@ struct CollapseVisitor : SMS::Edge_collapse_visitor_base<SurfaceMesh> {
   InputIds* input_id = nullptr;
   size_t* vertices = nullptr;
   CollapseMap* map = nullptr;
+  CreaseGraph* creases = nullptr;
   std::vector<std::array<uint32_t, 3>> star;  // scratch
 
   template <class Profile>
@@ -193,7 +278,10 @@ struct CollapseVisitor : SMS::Edge_collapse_visitor_base<SurfaceMesh> {
     const VertexIndex removed = keep0 ? profile.v1() : profile.v0();
     const VertexIndex kept = keep0 ? profile.v0() : profile.v1();
     input_star(removed, m, *input_id, &star);
-    map->collapse((*input_id)[removed], (*input_id)[kept], star);
+    const uint32_t r = (*input_id)[removed], k = (*input_id)[kept];
+    const uint32_t crease_end = creases->degree(r) == 2 ? creases->other(r, k) : kNoIndex;
+    map->collapse(r, k, star, crease_end);
+    creases->collapse(r, k);
   }
 
   template <class Profile>
@@ -220,7 +308,7 @@ Vec3d face_normal(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
 // Flips edges whose flip raises the smaller of the two triangles' smallest angles, where the
 // two triangles are nearly coplanar (the flip then barely changes the surface) and the new
 // triangles face the same way. Valences stay >= 3.
-uint32_t improve_by_flips(SurfaceMesh& sm, CollapseMap* map) {
+uint32_t improve_by_flips(SurfaceMesh& sm, CollapseMap* map, const CreaseGraph& creases) {
   auto ids = sm.property_map<VertexIndex, uint32_t>("v:input").first;
   constexpr double kMaxDihedralCos = 0.94;  // about 20 degrees between the two face normals
   constexpr double kMinGain = 1e-3;         // radians; avoids flipping back and forth
@@ -232,6 +320,7 @@ uint32_t improve_by_flips(SurfaceMesh& sm, CollapseMap* map) {
       if (sm.is_border(e)) continue;
       const HalfedgeIndex o = sm.opposite(h);
       const VertexIndex a = sm.source(h), b = sm.target(h);
+      if (creases.is_crease(ids[a], ids[b])) continue;
       const VertexIndex c = sm.target(sm.next(h)), d = sm.target(sm.next(o));
       if (c == d || sm.degree(a) <= 3 || sm.degree(b) <= 3) continue;
       if (sm.halfedge(c, d).is_valid() || sm.halfedge(d, c).is_valid()) continue;
@@ -275,11 +364,11 @@ namespace {
 
 // The current simplified mesh as a base complex (flips on a copy: the simplification goes on).
 BaseComplex snapshot(const SurfaceMesh& simplified, const CollapseMap& collapsed,
-                     const TriMesh& input, bool flip_edges) {
+                     const CreaseGraph& creases, const TriMesh& input, bool flip_edges) {
   SurfaceMesh sm = simplified;
   CollapseMap map = collapsed;
   BaseComplex base;
-  if (flip_edges) base.flips = improve_by_flips(sm, &map);
+  if (flip_edges) base.flips = improve_by_flips(sm, &map, creases);
   sm.collect_garbage();
   auto ids = sm.property_map<VertexIndex, uint32_t>("v:input").first;
   base.mesh.positions.reserve(sm.number_of_vertices());
@@ -292,6 +381,11 @@ BaseComplex snapshot(const SurfaceMesh& simplified, const CollapseMap& collapsed
     int k = 0;
     for (VertexIndex v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[k++] = uint32_t(v);
     base.mesh.triangles.push_back(t);
+    for (int e = 0; e < 3; ++e) {
+      const uint32_t a = t[e], b = t[(e + 1) % 3];
+      if (a < b && creases.is_crease(base.input_vertex[a], base.input_vertex[b]))
+        base.crease_edges.push_back({a, b});
+    }
   }
   map.extract(base.input_vertex, base.mesh.triangles, &base.param_face, &base.param_bary);
   return base;
@@ -301,7 +395,8 @@ BaseComplex snapshot(const SurfaceMesh& simplified, const CollapseMap& collapsed
 
 Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
                                                       const std::vector<uint32_t>& targets,
-                                                      bool flip_edges, double max_error) {
+                                                      bool flip_edges, double max_error,
+                                                      double crease_angle_rad) {
   SurfaceMesh sm;
   auto [input_id, created] = sm.add_property_map<VertexIndex, uint32_t>("v:input", 0);
   (void)created;
@@ -320,9 +415,11 @@ Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
   visitor.vertices = &vertices;
   CollapseMap map(input.positions);
   visitor.map = &map;
+  CreaseGraph creases(input, crease_angle_rad);
+  visitor.creases = &creases;
   std::vector<uint8_t> border(input.positions.size(), 0);
   for (VertexIndex v : sm.vertices()) border[input_id[v]] = CGAL::is_border(v, sm) ? 1 : 0;
-  const EndpointPlacement placement(&map, &input.positions, input_id, &border, max_error);
+  const EndpointPlacement placement(&map, &input.positions, input_id, &border, &creases, max_error);
   std::vector<BaseComplex> bases;
   for (uint32_t target : targets) {
     const VertexCountStop stop{&vertices, target};
@@ -334,7 +431,7 @@ Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
     if (!bases.empty() && bases.back().mesh.positions.size() == vertices)
       bases.push_back(bases.back());
     else
-      bases.push_back(snapshot(sm, map, input, flip_edges));
+      bases.push_back(snapshot(sm, map, creases, input, flip_edges));
   }
   return bases;
 }

@@ -97,15 +97,21 @@ void CollapseMap::relocate(const std::vector<uint32_t>& points, const std::vecto
 }
 
 bool flatten_ring(uint32_t removed, const std::vector<std::array<uint32_t, 2>>& link,
-                  const std::function<Vec3d(uint32_t)>& position, std::vector<FlatVertex>* flat) {
+                  const std::function<Vec3d(uint32_t)>& position, std::vector<FlatVertex>* flat,
+                  uint32_t crease_a, uint32_t crease_b) {
   if (link.empty()) return false;
-  // The ring in order; on the boundary it starts at the u that is no triangle's w.
+  // The ring in order; on the boundary it starts at the u that is no triangle's w, across a
+  // crease at crease_a.
   size_t start = 0;
   for (size_t i = 0; i < link.size(); ++i)
     if (std::none_of(link.begin(), link.end(), [&](const auto& l) { return l[1] == link[i][0]; }))
       start = i;
   const bool boundary =
       std::none_of(link.begin(), link.end(), [&](const auto& l) { return l[1] == link[start][0]; });
+  const bool crease = !boundary && crease_a != kNoIndex && crease_b != kNoIndex;
+  if (crease)
+    for (size_t i = 0; i < link.size(); ++i)
+      if (link[i][0] == crease_a) start = i;
   std::vector<uint32_t> ring{link[start][0]};
   for (size_t n = 0; n < link.size(); ++n) {
     auto it =
@@ -114,32 +120,50 @@ bool flatten_ring(uint32_t removed, const std::vector<std::array<uint32_t, 2>>& 
     if (n + 1 == link.size() && !boundary) break;  // closed: back at the start
     ring.push_back((*it)[1]);
   }
-  // Conformal flattening: angles at the removed vertex scaled to 2 pi (pi on the boundary),
-  // distances raised to the same power a (MAPS, section 3.2), relative to their mean.
+  // Conformal flattening: angles at the removed vertex scaled to 2 pi (pi on the boundary, pi on
+  // each side of a crease), distances raised to the same power a (MAPS, section 3.2), relative
+  // to their mean.
   const Vec3d o = position(removed);
   const size_t n = ring.size(), sectors = boundary ? n - 1 : n;
-  double total = 0, mean = 0;
+  size_t split = n;  // ring index of crease_b
+  if (crease) {
+    split = static_cast<size_t>(std::find(ring.begin(), ring.end(), crease_b) - ring.begin());
+    if (split == 0 || split >= n) return false;
+  }
+  double total[2] = {0, 0}, mean = 0;
   std::vector<double> angle(sectors);
   for (size_t i = 0; i < sectors; ++i) {
     const Vec3d a = position(ring[i]) - o, b = position(ring[(i + 1) % n]) - o;
     angle[i] = std::atan2(norm(cross(a, b)), dot(a, b));
-    total += angle[i];
+    total[i >= split] += angle[i];
   }
   for (uint32_t v : ring) mean += norm(position(v) - o) / static_cast<double>(n);
-  if (!(total > 0) || !(mean > 0)) return false;
-  const double a = (boundary ? std::numbers::pi : 2 * std::numbers::pi) / total;
+  if (!(mean > 0)) return false;
+  double a[2];
+  if (crease) {
+    if (!(total[0] > 0) || !(total[1] > 0)) return false;
+    a[0] = std::numbers::pi / total[0], a[1] = std::numbers::pi / total[1];
+  } else {
+    if (!(total[0] > 0)) return false;
+    a[0] = a[1] = (boundary ? std::numbers::pi : 2 * std::numbers::pi) / total[0];
+  }
   flat->assign(1, {removed, 0, 0});
   double phi = 0;
   for (size_t i = 0; i < n; ++i) {
-    const double r = std::pow(norm(position(ring[i]) - o) / mean, a);
-    flat->push_back({ring[i], r * std::cos(phi), r * std::sin(phi)});
-    if (i < sectors) phi += a * angle[i];
+    // The two crease vertices border both sectors: the mean power.
+    const double power = crease && (i == 0 || i == split) ? 0.5 * (a[0] + a[1]) : a[i >= split];
+    const double r = std::pow(norm(position(ring[i]) - o) / mean, power);
+    if (crease && i == split)
+      flat->push_back({ring[i], -r, 0});  // exactly on the axis
+    else
+      flat->push_back({ring[i], r * std::cos(phi), r * std::sin(phi)});
+    if (i < sectors) phi += a[i >= split] * angle[i];
   }
   return true;
 }
 
 void CollapseMap::collapse(uint32_t removed, uint32_t kept,
-                           const std::vector<std::array<uint32_t, 3>>& star) {
+                           const std::vector<std::array<uint32_t, 3>>& star, uint32_t crease_end) {
   // Each star triangle as (removed, u, w), counter-clockwise: the ring is the chain u -> w.
   std::vector<std::array<uint32_t, 2>> link;
   for (const auto& t : star) {
@@ -148,7 +172,8 @@ void CollapseMap::collapse(uint32_t removed, uint32_t kept,
   }
   std::vector<FlatVertex> flat;
   if (!flatten_ring(
-          removed, link, [&](uint32_t v) { return positions_[v]; }, &flat))
+          removed, link, [&](uint32_t v) { return positions_[v]; }, &flat,
+          crease_end == kNoIndex ? kNoIndex : kept, crease_end))
     return;
   // The points over the star, and the removed vertex itself (at the origin).
   std::vector<uint32_t> points;

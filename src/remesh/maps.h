@@ -24,9 +24,14 @@ struct FlatVertex {
   double x, y;
 };
 // The 1-ring of `removed` (its star's outer edges u -> w, counter-clockwise, any order) flattened
-// by MAPS' z^a map, `removed` at the origin; false when it is not a disk or fan.
+// by MAPS' z^a map, `removed` at the origin; false when it is not a disk or fan. A crease through
+// `removed` (ring vertices `crease_a` and `crease_b`, interior rings only) splits the ring into
+// two sectors, each flattened like a boundary vertex's: the crease becomes the x axis, crease_a at
+// angle 0 and crease_b at pi, so points on it stay on the crease edge after the collapse (MAPS,
+// section 3.4, feature lines).
 bool flatten_ring(uint32_t removed, const std::vector<std::array<uint32_t, 2>>& link,
-                  const std::function<Vec3d(uint32_t)>& position, std::vector<FlatVertex>* flat);
+                  const std::function<Vec3d(uint32_t)>& position, std::vector<FlatVertex>* flat,
+                  uint32_t crease_a = kNoIndex, uint32_t crease_b = kNoIndex);
 
 class CollapseMap {
  public:
@@ -34,8 +39,10 @@ class CollapseMap {
   explicit CollapseMap(const std::vector<Vec3d>& positions);
 
   // Before the half-edge collapse of `removed` into `kept`: `star` holds the triangles around
-  // `removed`, in the mesh's orientation (any rotation).
-  void collapse(uint32_t removed, uint32_t kept, const std::vector<std::array<uint32_t, 3>>& star);
+  // `removed`, in the mesh's orientation (any rotation). `crease_end`: for a collapse along a
+  // crease (kept -> removed -> crease_end), the crease's other neighbour of `removed`.
+  void collapse(uint32_t removed, uint32_t kept, const std::vector<std::array<uint32_t, 3>>& star,
+                uint32_t crease_end = kNoIndex);
   // Before flipping the edge of triangles (a, b, c) and (b, a, d) into (a, d, c) and (d, b, c).
   void flip(uint32_t a, uint32_t b, uint32_t c, uint32_t d);
   // Appends the input vertices parameterised over triangle (a, b, c) (oriented) to `out`.

@@ -19,6 +19,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <unordered_set>
 
 #include "remesh_internal.h"
 #include "srwave/wavelet.h"
@@ -157,6 +158,24 @@ Refined refine(const RefineInput& in) {
   auto fallback = [&](uint32_t v, const Vec3d& p) {
     return level_mapped ? input_point(in, param[v]) : in.input_index->closest(p).point;
   };
+  // Vertices on creases (on crease base edges and their halves): placed at their parameter points,
+  // which the parameterisation keeps on the input's crease, and put back there after the repairs.
+  const bool creased = mapped && in.crease_edges && !in.crease_edges->empty();
+  std::vector<uint8_t> on_crease(creased ? x.size() : 0, 0);
+  std::unordered_set<uint64_t> base_creases;
+  auto edge_key = [](uint32_t a, uint32_t b) {
+    return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
+  };
+  if (creased)
+    for (const auto& e : *in.crease_edges) base_creases.insert(edge_key(e[0], e[1]));
+  // Whether edge (a, b) of the current mesh lies on a crease: a base crease edge, or a half of
+  // one (its newer end on a crease, the older one of that end's parents).
+  auto crease_edge = [&](uint32_t a, uint32_t b) {
+    const uint32_t newer = std::max(a, b), older = std::min(a, b);
+    if (newer < h.base_vertex_count()) return base_creases.count(edge_key(a, b)) > 0;
+    const auto& [p, q] = h.parent(newer);
+    return on_crease[newer] && (p == older || q == older);
+  };
   double work_total = 0, work_done = 0;
   for (int j = 1; j <= h.levels(); ++j) work_total += h.odd_count(j);
 
@@ -194,6 +213,26 @@ Refined refine(const RefineInput& in) {
         const auto& [a, b] = h.parent(v);
         param[v] = 0.5 * (param[a] + param[b]);
       }
+    std::vector<uint32_t> crease_vertices;
+    if (creased)
+      for (uint32_t v = s.first; v < s.first + s.count; ++v) {
+        const auto& [a, b] = h.parent(v);
+        if (crease_edge(a, b)) on_crease[v] = 1, crease_vertices.push_back(v);
+      }
+    std::vector<Vec3d> crease_point(crease_vertices.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, crease_vertices.size(), 256),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        for (size_t k = r.begin(); k < r.end(); ++k)
+                          crease_point[k] = input_point(in, param[crease_vertices[k]]);
+                      });
+    // Puts the crease vertices back on the crease; returns those that had moved.
+    auto snap_creases = [&] {
+      std::vector<uint32_t> moved;
+      for (size_t k = 0; k < crease_vertices.size(); ++k)
+        if (!(x[crease_vertices[k]] == crease_point[k]))
+          x[crease_vertices[k]] = crease_point[k], moved.push_back(crease_vertices[k]);
+      return moved;
+    };
     const std::vector<LocalFrame> frames = local_frames(h, j, x);
 
     // The (one or two) faces of level j - 1 on each parent edge, as base faces: the children of
@@ -228,6 +267,7 @@ Refined refine(const RefineInput& in) {
             }
           }
         });
+    snap_creases();
 
     // Fold repair: every round steps the new vertices of the bad faces one placement back; after
     // a few rounds straight to the midpoint, where a face cannot be bad (it is its parent, halved).
@@ -600,6 +640,15 @@ Refined refine(const RefineInput& in) {
         const Tri& t = faces[f];
         flip[f] = flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
       }
+    }
+    if (creased && in.input) {
+      const VertexFaces around(faces, h.vertex_count[j]);
+      for (uint32_t v : snap_creases())
+        for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o) {
+          const Tri& t = faces[around.face[o]];
+          flip[around.face[o]] =
+              flipped_against_input(x[t[0]], x[t[1]], x[t[2]], *in.input, *in.input_index);
+        }
     }
     if (in.input && j == h.levels())
       out.finest_flipped = static_cast<size_t>(std::count(flip.begin(), flip.end(), 1));

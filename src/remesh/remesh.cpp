@@ -207,8 +207,10 @@ Status refine_on_base(const Validated& v, const remesh_detail::BaseComplex& base
                               w.z * result.base.positions[tri[2]];
   }
   auto param_index = SurfaceIndex::build(param_mesh, "parameter mesh");
-  const remesh_detail::Regions regions =
-      remesh_detail::assign_regions(param_mesh, result.base, *base_index);
+  const remesh_detail::Regions regions = remesh_detail::assign_regions(
+      param_mesh, result.base, *base_index,
+      base.crease_edges.empty() ? std::vector<uint32_t>{}
+                                : remesh_detail::crease_sides(result.base, base.crease_edges));
   const remesh_detail::PiercingIndex piercing(input, regions, input_index,
                                               param_index ? &param_mesh : nullptr);
   seconds.regions += seconds_since(t);
@@ -225,6 +227,7 @@ Status refine_on_base(const Validated& v, const remesh_detail::BaseComplex& base
   if (param_index) {
     in.param_mesh = &param_mesh;
     in.param_index = &*param_index;
+    if (!base.crease_edges.empty()) in.crease_edges = &base.crease_edges;
   }
   in.progress = [&](double f) { progress("refine", 0.2 + 0.6 * f); };
   remesh_detail::Refined refined = remesh_detail::refine(in);
@@ -359,7 +362,9 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
                        : opt.base_vertices     ? 0
                                                : kDefaultBaseMaxError;
   const double max_error = bound > 0 ? bound * v.diagonal : std::numeric_limits<double>::infinity();
-  auto bases = remesh_detail::build_base_complexes(input, targets, opt.flip_base_edges, max_error);
+  auto bases =
+      remesh_detail::build_base_complexes(input, targets, opt.flip_base_edges, max_error,
+                                          opt.crease_angle_degrees * std::numbers::pi / 180);
   if (!bases) return bases.error();
   // Candidates from the smallest up; with explicit levels, those with an SR mesh of at most
   // kMaxDensity times the input (the smallest base is always a candidate).

@@ -1,6 +1,7 @@
 // Stages of the remesher, shared between its translation units (not a public API).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -36,15 +37,20 @@ struct BaseComplex {
   // its barycentric coordinates there (corner order of that face).
   std::vector<uint32_t> param_face;
   std::vector<Vec3d> param_bary;
+  // Base edges (a < b) along the input's creases (RemeshOptions::crease_angle_degrees).
+  std::vector<std::array<uint32_t, 2>> crease_edges;
 };
 
 // Topology-preserving half-edge collapses down to each of `targets` (decreasing vertex counts) in
 // turn, one base complex (after angle-raising flips) per target. A collapse that would leave an
 // input vertex farther than `max_error` from the simplified surface is not made (infinity: no
-// bound), so a target may not be reached.
+// bound), so a target may not be reached. With a crease angle (radians; 0: none), input edges
+// whose faces bend by more than it are creases: a crease vertex is removed only along its crease,
+// crease corners and ends never, so each crease stays a chain of base edges (crease_edges).
 Result<std::vector<BaseComplex>> build_base_complexes(const TriMesh& input,
                                                       const std::vector<uint32_t>& targets,
-                                                      bool flip_edges, double max_error);
+                                                      bool flip_edges, double max_error,
+                                                      double crease_angle_rad = 0);
 
 // The input surface cut into regions, one per base triangle: input face f belongs to the base
 // triangle its centroid projects to. A new vertex may pierce the input only in the regions of the
@@ -58,7 +64,14 @@ struct Regions {
     return masks.data() + size_t{words} * base_face;
   }
 };
-Regions assign_regions(const TriMesh& input, const TriMesh& base, const SurfaceIndex& base_index);
+// With `side` (per base face: the region between creases it lies in; empty: one), the masks hold
+// only base faces of the same side: a new vertex never pierces the input across a crease.
+Regions assign_regions(const TriMesh& input, const TriMesh& base, const SurfaceIndex& base_index,
+                       const std::vector<uint32_t>& side = {});
+// Per base face: its side, the edge-connected component of the base faces that crossing no
+// crease edge reaches (numbered in face order).
+std::vector<uint32_t> crease_sides(const TriMesh& base,
+                                   const std::vector<std::array<uint32_t, 2>>& crease_edges);
 
 // Line queries on the input surface, through the input's SurfaceIndex (read-only, thread-safe).
 class PiercingIndex {
@@ -90,6 +103,9 @@ struct RefineInput {
   // parameter point) and its index; null: closest input points instead of parameter points.
   const TriMesh* param_mesh = nullptr;
   const SurfaceIndex* param_index = nullptr;
+  // Base edges along creases (BaseComplex::crease_edges): with the parameterisation, the new
+  // vertices on them and on their halves go to their parameter points, which lie on the crease.
+  const std::vector<std::array<uint32_t, 2>>* crease_edges = nullptr;
   std::function<void(double)> progress;  // fraction of the refinement done
 };
 struct Refined {
