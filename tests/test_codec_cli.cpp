@@ -221,6 +221,35 @@ TEST(CodecCli, IrregularInputIsRemeshedFirst) {
   EXPECT_EQ(j["base_vertices"], 100);
 }
 
+// --creases: the remeshing keeps fandisk's creases on base edges and the encoder cuts the patches
+// along them (several patches with one roughness cluster); the plain run is one patch.
+TEST(CodecCli, CreasesOption) {
+  const std::string dir = testing::temp_dir();
+  std::vector<std::string> args = {
+      "encode", sample_mesh("fandisk.off"), "-o",  dir + "/fd.srw", "--bpv", "4",        "--levels",
+      "3",      "--base-vertices",          "100", "--clusters",    "1",     "--border", "pb",
+      "--json"};
+  auto plain = run_cli(args);
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_EQ(nlohmann::json::parse(plain.out)["patches"], 1);
+  args.insert(args.end(), {"--creases", "30"});
+  auto creased = run_cli(args);
+  ASSERT_EQ(creased.exit_code, 0) << creased.err;
+  const auto j = nlohmann::json::parse(creased.out);
+  EXPECT_GE(j["patches"].get<int>(), 8);  // fandisk's sides between its creases
+  EXPECT_EQ(j["segmentation_level"], 0);
+  auto info = run_cli({"info", dir + "/fd.srw", "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  auto remeshed = run_cli({"remesh", sample_mesh("fandisk.off"), "-o", dir + "/fd.ply",
+                           "--base-vertices", "100", "--levels", "3", "--creases", "30", "--json"});
+  ASSERT_EQ(remeshed.exit_code, 0) << remeshed.err;
+  EXPECT_EQ(nlohmann::json::parse(remeshed.out)["flipped_faces"], 0);
+  EXPECT_EQ(
+      run_cli({"encode", sample_mesh("fandisk.off"), "-o", dir + "/bad.srw", "--creases", "200"})
+          .exit_code,
+      2);
+}
+
 TEST(CodecCli, BadInputAndUsage) {
   const std::string dir = testing::temp_dir();
   const std::string srw = dir + "/s.srw";

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <numbers>
 #include <sstream>
 #include <thread>
 
@@ -370,6 +371,73 @@ TEST(MeshCodec, PatchesDecodeIndependently) {
                               << p;
       }
     }
+}
+
+// A cube subdivided 5 times whose six sides bulge out smoothly (zero at the cube's edges): a
+// surface with 90-degree creases along 12 base edges and smooth elsewhere.
+SrMesh bulging_cube() {
+  SrMesh sr = testing::subdivide(shapes::cube(), 5, Predictor::kLazy);
+  for (Vec3d& p : sr.positions) {
+    double c[3] = {p.x, p.y, p.z};
+    for (int k = 0; k < 3; ++k) {
+      if (c[k] != 0 && c[k] != 1) continue;
+      const double u = c[(k + 1) % 3], w = c[(k + 2) % 3];
+      c[k] += (c[k] == 0 ? -0.08 : 0.08) * std::sin(std::numbers::pi * u) *
+              std::sin(std::numbers::pi * w);
+      break;
+    }
+    p = {c[0], c[1], c[2]};
+  }
+  return sr;
+}
+
+// Crease patches: the six sides are the patches, the file decodes to the encoder's
+// reconstruction and each side alone (PB) to its part of it, and at equal bytes the error is
+// lower than with one patch, whose smooth prediction spends bytes across the creases.
+TEST(MeshCodec, CreasePatchesFollowTheCreases) {
+  const SrMesh cube = bulging_cube();
+  EncodeOptions o = one_cluster(1500);
+  o.border = BorderRule::kPB;
+  o.crease_angle_degrees = 30;
+  auto creased = encode_mesh(cube.hierarchy, cube.positions, o);
+  ASSERT_TRUE(creased.ok()) << creased.error().message;
+  EXPECT_EQ(creased->patch_count, 6u);
+  EXPECT_EQ(creased->segmentation_level, 0);
+  auto full = decode_mesh(bytes_of(creased->file));
+  ASSERT_TRUE(full.ok()) << full.error().message;
+  EXPECT_EQ(full->positions, creased->reconstruction);
+  auto transform =
+      build_patch_transform(full->hierarchy, full->segmentation_level, full->face_patch, o.border);
+  ASSERT_TRUE(transform.ok());
+  for (uint32_t p = 0; p < transform->patch_count; ++p) {
+    DecodeOptions alone;
+    alone.default_patch_bytes = 0;
+    alone.patch_bytes = {{p, UINT64_MAX}};
+    auto d = decode_mesh(bytes_of(creased->file), alone);
+    ASSERT_TRUE(d.ok());
+    size_t differ = 0;
+    for (uint32_t v = 0; v < d->positions.size(); ++v)
+      differ += decodes_with(*transform, v, p) && d->positions[v] != full->positions[v];
+    EXPECT_EQ(differ, 0u) << "patch " << p;
+  }
+  o.crease_angle_degrees = 0;
+  auto smooth = encode_mesh(cube.hierarchy, cube.positions, o);
+  ASSERT_TRUE(smooth.ok()) << smooth.error().message;
+  EXPECT_EQ(smooth->patch_count, 1u);
+  const double with = psnr(creased->reconstruction, creased->sr_positions);
+  const double without = psnr(smooth->reconstruction, smooth->sr_positions);
+  EXPECT_GT(with, without + 10) << with << " " << without;  // measured 84.2, 61.6 dB
+  // The whole streams: the creases' coefficients are what the smooth prediction adds.
+  o.max_bytes = 0;
+  o.crease_angle_degrees = 30;
+  auto creased_full = encode_mesh(cube.hierarchy, cube.positions, o);
+  o.crease_angle_degrees = 0;
+  auto smooth_full = encode_mesh(cube.hierarchy, cube.positions, o);
+  ASSERT_TRUE(creased_full.ok() && smooth_full.ok());
+  EXPECT_LT(creased_full->file.size(), 0.7 * smooth_full->file.size());  // measured 2072, 4550
+  o.crease_angle_degrees = 180;
+  EXPECT_EQ(encode_mesh(cube.hierarchy, cube.positions, o).error().code,
+            ErrorCode::kInvalidArgument);
 }
 
 // A decoder opened once on the fixed chunks decodes growing prefixes (a stream arriving) and
