@@ -3,13 +3,20 @@
 # semi-regular (SR) one, encodes it into progressive .srw files at a few rates, decodes them (and
 # a prefix of one, and one patch alone), measures each against the input and prints the
 # rate-distortion table next to Draco's.
-# Usage: scripts/demo.sh [MESH] (default: the CGAL sample fandisk.off). Outputs: build/demo/.
+# Usage: scripts/demo.sh [MESH [OPTION...]]: the OPTIONs go to every `srwave encode` and `srwave
+# rd` (default: the CGAL sample fandisk.off, a CAD part, with --creases 30: its creases stay on
+# base edges and bound the patches). Outputs: build/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh >/dev/null
 build_dir=${SRWAVE_BUILD_DIR:-build}
 srwave="$build_dir/srwave"
-mesh=${1:-$build_dir/data-cache/data/meshes/fandisk.off}
+if [[ $# -eq 0 ]]; then
+  set -- "$build_dir/data-cache/data/meshes/fandisk.off" --creases 30
+fi
+mesh=$1
+shift
+options=("$@")
 out="$build_dir/demo"
 mkdir -p "$out"
 name=$(basename "${mesh%.*}")
@@ -17,16 +24,17 @@ vertices=$("$srwave" info "$mesh" --json | sed -n 's/^  "vertices": \([0-9]*\),*
 
 echo "== input"
 "$srwave" info "$mesh" | sed -n '1,3p'
+if [[ ${#options[@]} -gt 0 ]]; then echo "options: ${options[*]}"; fi
 echo
 echo "== remesh into a semi-regular mesh and encode everything (the quantisation floor)"
-"$srwave" encode "$mesh" -o "$out/$name-full.srw" --sr-output "$out/$name-sr.ply"
+"$srwave" encode "$mesh" -o "$out/$name-full.srw" --sr-output "$out/$name-sr.ply" "${options[@]}"
 echo
 echo "== encode the SR mesh at a few rates (bits per input vertex), decode, measure against the input"
 printf '%8s %9s %12s %14s\n' "bpv" "bytes" "PSNR dB" "Hausdorff %"
 for bpv in 1 2 4 8; do
   bytes=$(awk -v b="$bpv" -v v="$vertices" 'BEGIN { printf "%d", b * v / 8 }')
   if ! "$srwave" encode "$out/$name-sr.ply" -o "$out/$name-$bpv.srw" --bytes "$bytes" \
-      >/dev/null 2>"$out/err.txt"; then
+      "${options[@]}" >/dev/null 2>"$out/err.txt"; then
     printf '%8s %9s   %s\n' "$bpv" "$bytes" "$(cat "$out/err.txt")"
     continue
   fi
@@ -47,6 +55,6 @@ if [[ -f "$out/$name-8.srw" ]]; then
 fi
 echo
 echo "== rate-distortion against Draco (same input, one run; table: $out/$name-rd.csv)"
-"$srwave" rd "$mesh" --draco -o "$out/$name-rd.csv"
+"$srwave" rd "$mesh" --draco -o "$out/$name-rd.csv" "${options[@]}"
 echo
 echo "outputs in $out"
