@@ -311,6 +311,13 @@ TEST(Remesh, BadOptionsAreInvalidArguments) {
   auto r = remesh(shapes::sphere(2), o);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+  o.levels = 0;
+  for (double angle : {-1.0, 180.0, std::nan("")}) {
+    o.crease_angle_degrees = angle;
+    auto c = remesh(shapes::sphere(2), o);
+    ASSERT_FALSE(c.ok()) << angle;
+    EXPECT_EQ(c.error().code, ErrorCode::kInvalidArgument) << angle;
+  }
 }
 
 // CGAL samples with default options; thresholds are what the implementation meets (see

@@ -316,6 +316,8 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
                       fmt::format("--levels must be in 0..{} (0: automatic)", kMaxLevels));
   if (!(opt.max_normal_distance > 0))
     return make_error(ErrorCode::kInvalidArgument, "the normal search distance must be positive");
+  if (!(opt.crease_angle_degrees >= 0 && opt.crease_angle_degrees < 180))
+    return make_error(ErrorCode::kInvalidArgument, "the crease angle must be in [0, 180) degrees");
   SRWAVE_TRY(check_mesh_arrays(raw, name));
   if (raw.triangles.empty()) return make_error(ErrorCode::kInvalidMesh, name + ": no triangles");
   Validated v;
