@@ -27,14 +27,14 @@ echo "== input"
 if [[ ${#options[@]} -gt 0 ]]; then echo "options: ${options[*]}"; fi
 echo
 echo "== remesh into a semi-regular mesh and encode everything (the quantisation floor)"
-"$srwave" encode "$mesh" -o "$out/$name-full.srw" --sr-output "$out/$name-sr.ply" "${options[@]}"
+"$srwave" encode "$mesh" -o "$out/$name-full.srw" --sr-output "$out/$name-sr.ply" ${options[@]+"${options[@]}"}
 echo
 echo "== encode the SR mesh at a few rates (bits per input vertex), decode, measure against the input"
 printf '%8s %9s %12s %14s\n' "bpv" "bytes" "PSNR dB" "Hausdorff %"
 for bpv in 1 2 4 8; do
   bytes=$(awk -v b="$bpv" -v v="$vertices" 'BEGIN { printf "%d", b * v / 8 }')
   if ! "$srwave" encode "$out/$name-sr.ply" -o "$out/$name-$bpv.srw" --bytes "$bytes" \
-      "${options[@]}" >/dev/null 2>"$out/err.txt"; then
+      ${options[@]+"${options[@]}"} >/dev/null 2>"$out/err.txt"; then
     printf '%8s %9s   %s\n' "$bpv" "$bytes" "$(cat "$out/err.txt")"
     continue
   fi
@@ -55,6 +55,6 @@ if [[ -f "$out/$name-8.srw" ]]; then
 fi
 echo
 echo "== rate-distortion against Draco (same input, one run; table: $out/$name-rd.csv)"
-"$srwave" rd "$mesh" --draco -o "$out/$name-rd.csv" "${options[@]}"
+"$srwave" rd "$mesh" --draco -o "$out/$name-rd.csv" ${options[@]+"${options[@]}"}
 echo
 echo "outputs in $out"

@@ -2,9 +2,12 @@
 // share thresholds (measured, docs/remesh.md), open and higher-genus inputs, clear errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numbers>
+#include <set>
 
 #include "remesh/maps.h"
 #include "remesh/remesh_internal.h"
@@ -159,9 +162,41 @@ TEST(RemeshMaps, CreaseRingFlattensOntoTheAxis) {
   EXPECT_GT(std::abs(find(4).y), 0.1);
 }
 
+// The SR vertices on the base edges that crease_base_edges finds bent (their ends included).
+std::vector<uint32_t> vertices_on_crease_edges(const RemeshResult& r, double angle) {
+  const SrHierarchy& h = r.hierarchy;
+  std::vector<std::array<uint32_t, 2>> edges;
+  auto crease = crease_base_edges(h, r.positions, angle, &edges);
+  EXPECT_TRUE(crease.ok());
+  if (!crease.ok()) return {};
+  std::map<std::pair<uint32_t, uint32_t>, uint32_t> middle;
+  for (uint32_t v = h.base_vertex_count(); v < h.total_vertex_count(); ++v) {
+    const auto& [a, b] = h.parent(v);
+    middle[{std::min(a, b), std::max(a, b)}] = v;
+  }
+  std::vector<uint32_t> out;
+  for (size_t e = 0; e < edges.size(); ++e) {
+    if (!(*crease)[e]) continue;
+    std::vector<std::array<uint32_t, 2>> stack{edges[e]};
+    while (!stack.empty()) {
+      const auto [a, b] = stack.back();
+      stack.pop_back();
+      out.push_back(a);
+      out.push_back(b);
+      auto it = middle.find({std::min(a, b), std::max(a, b)});
+      if (it == middle.end()) continue;
+      stack.push_back({a, it->second});
+      stack.push_back({it->second, b});
+    }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 // Creases: a linearly subdivided cube, remeshed with its 90-degree edges as creases, keeps them
-// as chains of base edges, puts every new vertex on them onto the cube's edges, and its SR mesh
-// is the cube (no face cuts a corner or an edge); without creases the SR faces cut across them.
+// as chains of base edges, puts every vertex on them onto the cube's edges, and its SR mesh is
+// the cube (no face cuts a corner or an edge); without creases the SR faces cut across them.
 TEST(RemeshCreases, CubeIsExactWithCreases) {
   const testing::SrMesh fine = testing::subdivide(shapes::cube(), 3, Predictor::kLazy);
   const TriMesh input = finest_mesh(fine.hierarchy, fine.positions);
@@ -174,25 +209,119 @@ TEST(RemeshCreases, CubeIsExactWithCreases) {
   const RemeshResult creased =
       remesh_and_check(input, {.min_psnr = 150, .min_normal_share = 0.8}, o);
   EXPECT_LT(creased.report.distance.hausdorff, 1e-9);
-  // Every SR vertex with two coordinates at 0 or 1 is on a cube edge; those on base crease edges
-  // (the segmentation of the codec finds them again) are all of that kind.
-  std::vector<std::array<uint32_t, 2>> edges;
-  const std::vector<uint8_t> crease =
-      crease_base_edges(creased.hierarchy, creased.positions, 30, &edges);
-  EXPECT_GE(std::count(crease.begin(), crease.end(), 1), 12);
+  const std::vector<uint32_t> on_creases = vertices_on_crease_edges(creased, 30);
+  // 12 cube edges of 8 input edges each: at least 12 base edges, and 8 finest edges per input
+  // edge at 3 levels over a base of 26 vertices.
+  EXPECT_GE(on_creases.size(), 12u * 8);
   auto on_cube_edge = [](const Vec3d& q) {
     auto at_side = [](double c) { return std::abs(c) < 1e-12 || std::abs(c - 1) < 1e-12; };
     return at_side(q.x) + at_side(q.y) + at_side(q.z) >= 2;
   };
-  for (size_t e = 0; e < edges.size(); ++e)
-    if (crease[e]) {
-      EXPECT_TRUE(on_cube_edge(creased.positions[edges[e][0]]));
-      EXPECT_TRUE(on_cube_edge(creased.positions[edges[e][1]]));
-    }
+  for (uint32_t v : on_creases) EXPECT_TRUE(on_cube_edge(creased.positions[v])) << v;
   o.crease_angle_degrees = 0;
   auto plain = remesh(input, o);
   ASSERT_TRUE(plain.ok()) << plain.error().message;
   EXPECT_GT(plain->report.distance.hausdorff, 1e-3);
+}
+
+// A closed cylinder: a 24-gon tube capped by two fans, whose rims are curved creases (90
+// degrees; the tube's facets bend by 15). The angles around a rim vertex add up to 180 degrees on
+// the tube and 165 on the cap, so only the two half-disk flattening keeps the rim points on the
+// rim through the collapses: every SR vertex on a crease base edge lies on a rim polygon, and
+// none of them moves in the repairs.
+TEST(RemeshCreases, CylinderRimsStayOnTheRims) {
+  constexpr int kSides = 24;
+  constexpr double kHeight = 2;
+  TriMesh input = shapes::open_cylinder(kSides, 12, 1.0, kHeight);
+  const uint32_t rim_top = 12 * kSides;
+  const uint32_t bottom = static_cast<uint32_t>(input.positions.size());
+  input.positions.push_back({0, 0, 0});
+  input.positions.push_back({0, 0, kHeight});
+  for (uint32_t i = 0; i < kSides; ++i) {
+    const uint32_t next = (i + 1) % kSides;
+    input.triangles.push_back({bottom, next, i});
+    input.triangles.push_back({bottom + 1, rim_top + i, rim_top + next});
+  }
+  RemeshOptions o;
+  o.base_vertices = 60;
+  o.levels = 3;
+  o.crease_angle_degrees = 30;
+  const RemeshResult r = remesh_and_check(input, {.min_psnr = 60, .min_normal_share = 0.7}, o);
+  const std::vector<uint32_t> on_rims = vertices_on_crease_edges(r, 30);
+  // Both rims are found, whole: every base vertex on a rim lies on a crease base edge.
+  size_t base_on_rims = 0;
+  for (uint32_t v = 0; v < r.hierarchy.base_vertex_count(); ++v) {
+    const Vec3d& q = r.positions[v];
+    if (std::abs(std::hypot(q.x, q.y) - 1) > 1e-9 || (q.z != 0 && q.z != kHeight)) continue;
+    ++base_on_rims;
+    EXPECT_TRUE(std::binary_search(on_rims.begin(), on_rims.end(), v)) << v;
+  }
+  EXPECT_GE(base_on_rims, 6u);
+  EXPECT_GE(on_rims.size(), base_on_rims * 8) << "8 finest edges per base edge at 3 levels";
+  // The distance of q to the rim polygon in its plane.
+  auto rim_distance = [&](const Vec3d& q) {
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < kSides; ++i) {
+      const double u0 = 2 * std::numbers::pi * i / kSides,
+                   u1 = 2 * std::numbers::pi * (i + 1) / kSides;
+      const Vec3d a{std::cos(u0), std::sin(u0), q.z}, b{std::cos(u1), std::sin(u1), q.z};
+      const double t = std::clamp(dot(q - a, b - a) / squared_norm(b - a), 0.0, 1.0);
+      best = std::min(best, norm(q - (a + t * (b - a))));
+    }
+    return best;
+  };
+  for (uint32_t v : on_rims) {
+    const Vec3d& q = r.positions[v];
+    EXPECT_TRUE(std::abs(q.z) < 1e-9 || std::abs(q.z - kHeight) < 1e-9) << v << " z " << q.z;
+    EXPECT_LT(rim_distance(q), 1e-9) << v;
+  }
+  // Without creases the SR faces cut the rims: a larger error.
+  o.crease_angle_degrees = 0;
+  auto plain = remesh(input, o);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  EXPECT_GT(r.report.distance.psnr_db, plain->report.distance.psnr_db + 3)
+      << r.report.distance.psnr_db << " " << plain->report.distance.psnr_db;
+}
+
+// Sides: the base faces connected without crossing a crease edge; the regions' masks then hold
+// only faces of the same side, so a new vertex never pierces the input across a crease.
+TEST(RemeshCreases, SidesSplitAtCreasesAndBoundTheRegions) {
+  const TriMesh cube = shapes::cube();
+  std::vector<std::array<uint32_t, 2>> creases;
+  for (uint32_t a = 0; a < 8; ++a)
+    for (uint32_t b = a + 1; b < 8; ++b) {
+      const Vec3d d = cube.positions[a] - cube.positions[b];
+      if ((d.x != 0) + (d.y != 0) + (d.z != 0) == 1) creases.push_back({a, b});
+    }
+  ASSERT_EQ(creases.size(), 12u);
+  const std::vector<uint32_t> side = remesh_detail::crease_sides(cube, creases);
+  ASSERT_EQ(side.size(), 12u);
+  auto normal = [&](uint32_t f) {
+    const Tri& t = cube.triangles[f];
+    return normalized(cross(cube.positions[t[1]] - cube.positions[t[0]],
+                            cube.positions[t[2]] - cube.positions[t[0]]));
+  };
+  for (uint32_t f = 0; f < 12; ++f)
+    for (uint32_t g = 0; g < 12; ++g)
+      EXPECT_EQ(side[f] == side[g], dot(normal(f), normal(g)) > 0.5) << f << " " << g;
+  EXPECT_EQ(std::set<uint32_t>(side.begin(), side.end()).size(), 6u);
+  EXPECT_EQ(remesh_detail::crease_sides(cube, {}), std::vector<uint32_t>(12, 0));
+  auto index = SurfaceIndex::build(cube, "cube");
+  ASSERT_TRUE(index.ok());
+  const remesh_detail::Regions all = remesh_detail::assign_regions(cube, cube, *index);
+  const remesh_detail::Regions sided = remesh_detail::assign_regions(cube, cube, *index, side);
+  for (uint32_t f = 0; f < 12; ++f)
+    for (uint32_t g = 0; g < 12; ++g) {
+      const bool in_all = all.mask(f)[g / 64] >> (g % 64) & 1;
+      const bool in_sided = sided.mask(f)[g / 64] >> (g % 64) & 1;
+      EXPECT_EQ(in_sided, in_all && side[f] == side[g]) << f << " " << g;
+    }
+  // Every face of the cube shares a vertex with a face of another side.
+  size_t dropped = 0;
+  for (uint32_t f = 0; f < 12; ++f)
+    for (uint32_t g = 0; g < 12; ++g)
+      dropped += (all.mask(f)[g / 64] >> (g % 64) & 1) && side[f] != side[g];
+  EXPECT_GT(dropped, 0u);
 }
 
 // The collapse error bound: a thin spike keeps base vertices, so every input vertex stays within

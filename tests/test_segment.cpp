@@ -299,7 +299,9 @@ TEST(Segment, RejectsBadArguments) {
 TEST(SegmentCreases, CubeSidesAreThePatches) {
   const SrMesh cube = testing::subdivide(shapes::cube(), 3, Predictor::kLazy);
   std::vector<std::array<uint32_t, 2>> edges;
-  const std::vector<uint8_t> crease = crease_base_edges(cube.hierarchy, cube.positions, 30, &edges);
+  auto found = crease_base_edges(cube.hierarchy, cube.positions, 30, &edges);
+  ASSERT_TRUE(found.ok()) << found.error().message;
+  const std::vector<uint8_t>& crease = *found;
   ASSERT_EQ(edges.size(), 18u);  // 12 cube edges and 6 side diagonals
   EXPECT_EQ(std::count(crease.begin(), crease.end(), 1), 12);
   for (size_t e = 0; e < edges.size(); ++e) {

@@ -55,7 +55,8 @@ struct EncodeOptions {
   // edges whose finest edges bend by more than this many degrees bound them; level 0, one
   // cluster); with the PB border rule the transform then predicts along the creases, never
   // across them. Meant for SR meshes whose base edges follow the creases
-  // (RemeshOptions::crease_angle_degrees). 0: the roughness segmentation.
+  // (RemeshOptions::crease_angle_degrees); segment.* and min_patch_share do not apply. 0: the
+  // roughness segmentation.
   double crease_angle_degrees = 0;
   // Quantisation floor: the finest level's step is q = bbox diagonal / 2^quantization_bits;
   // coarser levels get q / w_j (w_j: synthesis gain weight). Everything is coded down to it.

@@ -84,9 +84,10 @@ struct RemeshOptions {
   // creases). The base complex then keeps each crease as a chain of base edges (a crease vertex
   // is removed only along its crease, its corners and ends never), the parameterisation keeps the
   // crease on those edges, and the new vertices on them go to the crease itself (their parameter
-  // points); the others pierce only the input between the same creases. With the codec's crease
-  // patches (EncodeOptions::crease_angle_degrees) the transform then predicts along the creases
-  // and never across them (docs/remesh.md, "Creases").
+  // points) and stay there; the others pierce only the input on their side of closed creases.
+  // Off by default: it pins the base on meshes with many short sharp edges (scans). With the
+  // codec's crease patches (EncodeOptions::crease_angle_degrees) the transform then predicts
+  // along the creases and never across them (docs/remesh.md, "Creases").
   double crease_angle_degrees = 0;
   bool flip_base_edges = true;  // raise the base triangles' angles by edge flips
   // Finest-level vertices move onto input vertices the SR surface misses by more than half an

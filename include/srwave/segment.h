@@ -91,11 +91,13 @@ std::vector<uint32_t> project_face_labels(const SrHierarchy& h, int from,
 // kInvalidArgument for an angle outside (0, 180).
 Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Vec3d> positions,
                                         double crease_angle_degrees);
-// The base edges (a < b, then the boundary's) and, per edge, whether it is a crease as above
-// (all 0 for a non-positive angle).
-std::vector<uint8_t> crease_base_edges(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                       double crease_angle_degrees,
-                                       std::vector<std::array<uint32_t, 2>>* edges);
+// The base edges (each once, in the order of its first halfedge; a < b) into `edges` and, per
+// edge, whether it is a crease as above (boundary edges never; all 0 for a non-positive angle).
+// Errors as segment_by_creases, but for the angle.
+Result<std::vector<uint8_t>> crease_base_edges(const SrHierarchy& h,
+                                               std::span<const Vec3d> positions,
+                                               double crease_angle_degrees,
+                                               std::vector<std::array<uint32_t, 2>>* edges);
 
 // ---- The steps, exposed for tests and experiments. ----
 

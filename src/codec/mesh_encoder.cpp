@@ -70,17 +70,19 @@ Status MeshEncoder::prepare_patches() {
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
   Stencils global = build_stencils(h, Predictor::kButterfly);
   analyze(h, global, global_detail, {.threads = o_.threads});
+  // Crease patches (level 0) ignore the roughness segmentation's options.
+  const bool creases = o_.crease_angle_degrees > 0;
   SegmentOptions so = o_.segment;
   if (so.level < 0) so.level = std::max(levels - 3, 0);
-  if (so.level >= levels)
+  if (so.level >= levels && !creases)
     return make_error(
         ErrorCode::kInvalidArgument,
         fmt::format("segmentation level {} needs more than {} levels", so.level, levels));
-  if (o_.min_patch_share > 0)
+  if (o_.min_patch_share > 0 && !creases)
     so.min_patch_faces = std::max(so.min_patch_faces,
                                   static_cast<size_t>(o_.min_patch_share * h.face_count[so.level]));
-  auto seg = o_.crease_angle_degrees > 0 ? segment_by_creases(h, target_, o_.crease_angle_degrees)
-                                         : segment(h, global_detail, so);
+  auto seg = creases ? segment_by_creases(h, target_, o_.crease_angle_degrees)
+                     : segment(h, global_detail, so);
   if (!seg) return seg.error();
   segmentation_ = std::move(seg.value());
   // One patch (one cluster, or small patches merged): the same said at level 0 codes one stream

@@ -69,6 +69,8 @@ class CreaseGraph {
     for (const Tri& t : input.triangles) {
       const Vec3d n = normalized(cross(input.positions[t[1]] - input.positions[t[0]],
                                        input.positions[t[2]] - input.positions[t[0]]));
+      // A face of no area has no normal: its edges are no creases (they would pin the face).
+      if (!(squared_norm(n) > 0)) continue;
       for (int k = 0; k < 3; ++k) {
         const uint32_t a = t[k], b = t[(k + 1) % 3];
         auto [it, inserted] = first_normal.emplace(key(a, b), n);
@@ -184,6 +186,9 @@ class EndpointPlacement {
     const uint32_t removed = ids_[keep0 ? profile.v1() : profile.v0()];
     const uint32_t kept = ids_[keep0 ? profile.v0() : profile.v1()];
     if (creases_.degree(removed) > 0 && border_[removed]) return false;
+    // Coincident end points: the visitor could not tell which one was kept.
+    if ((creases_.degree(removed) > 0 || creases_.degree(kept) > 0) && profile.p0() == profile.p1())
+      return false;
     uint32_t wings[2];
     size_t n = 0;
     if (profile.left_face_exists()) wings[n++] = ids_[profile.vL()];

@@ -167,14 +167,21 @@ Refined refine(const RefineInput& in) {
     return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
   };
   if (creased)
-    for (const auto& e : *in.crease_edges) base_creases.insert(edge_key(e[0], e[1]));
+    for (const auto& e : *in.crease_edges) {
+      base_creases.insert(edge_key(e[0], e[1]));
+      on_crease[e[0]] = on_crease[e[1]] = 1;
+    }
+  // Vertices on creases never move in the repairs below (which move their neighbours instead):
+  // the crease is where they belong.
+  auto pinned = [&](uint32_t v) { return creased && on_crease[v]; };
   // Whether edge (a, b) of the current mesh lies on a crease: a base crease edge, or a half of
   // one (its newer end on a crease, the older one of that end's parents).
   auto crease_edge = [&](uint32_t a, uint32_t b) {
     const uint32_t newer = std::max(a, b), older = std::min(a, b);
     if (newer < h.base_vertex_count()) return base_creases.count(edge_key(a, b)) > 0;
+    if (!on_crease[newer]) return false;
     const auto& [p, q] = h.parent(newer);
-    return on_crease[newer] && (p == older || q == older);
+    return p == older || q == older;
   };
   double work_total = 0, work_done = 0;
   for (int j = 1; j <= h.levels(); ++j) work_total += h.odd_count(j);
@@ -182,6 +189,7 @@ Refined refine(const RefineInput& in) {
   std::optional<Untangler> untangler;
   if (in.input) {
     untangler.emplace(*in.input, *in.input_index);
+    if (creased) untangler->set_pinned(&on_crease);
     // The base first: a base triangle pointing against the input passes that to its descendants.
     const std::vector<Tri> faces = level_triangles(h, 0);
     const VertexFaces around(faces, h.vertex_count[0]);
@@ -296,7 +304,7 @@ Refined refine(const RefineInput& in) {
       std::vector<uint32_t> touched;
       for (uint32_t f : bad)
         for (uint32_t v : faces[f])
-          if (v >= s.first) touched.push_back(v - s.first);
+          if (v >= s.first && !pinned(v)) touched.push_back(v - s.first);
       std::sort(touched.begin(), touched.end());
       touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
       for (uint32_t i : touched) {
@@ -357,7 +365,7 @@ Refined refine(const RefineInput& in) {
           if (bad[k]) {
             bool odd_left = false;
             for (uint32_t v : faces[candidates[k]])
-              if (v >= s.first && tries[v - s.first] < odd_tries) {
+              if (v >= s.first && tries[v - s.first] < odd_tries && !pinned(v)) {
                 touched.push_back(v - s.first);
                 odd_left = odd_left || tries[v - s.first] + 1 < odd_tries;
               }
@@ -366,7 +374,7 @@ Refined refine(const RefineInput& in) {
             // predictions around them stop being normal).
             if (!odd_left && flip[candidates[k]])
               for (uint32_t v : faces[candidates[k]])
-                if (v < s.first && even_tries[v] < kRelaxRounds) even.push_back(v);
+                if (v < s.first && even_tries[v] < kRelaxRounds && !pinned(v)) even.push_back(v);
           }
         std::sort(touched.begin(), touched.end());
         touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
@@ -470,7 +478,7 @@ Refined refine(const RefineInput& in) {
       for (uint32_t f = 0; f < faces.size(); ++f)
         if (sliver[f])
           for (uint32_t v : faces[f])
-            if (v >= s.first && s.placement[v - s.first] != kMidpoint) {
+            if (v >= s.first && s.placement[v - s.first] != kMidpoint && !pinned(v)) {
               const auto& [a, b] = h.parent(v);
               x[v] = 0.5 * (x[a] + x[b]);
               s.placement[v - s.first] = kMidpoint;
@@ -507,8 +515,9 @@ Refined refine(const RefineInput& in) {
               continue;
             // A midpoint whose parent edge an untangling round moved since is one no longer.
             for (uint32_t v : t)
-              if (v >= s.first && (s.placement[v - s.first] != kMidpoint ||
-                                   !(x[v] == 0.5 * (x[h.parent(v)[0]] + x[h.parent(v)[1]]))))
+              if (v >= s.first && !pinned(v) &&
+                  (s.placement[v - s.first] != kMidpoint ||
+                   !(x[v] == 0.5 * (x[h.parent(v)[0]] + x[h.parent(v)[1]]))))
                 to_mid.push_back(v);
           }
           if (to_mid.empty()) break;
@@ -580,7 +589,7 @@ Refined refine(const RefineInput& in) {
         for (uint32_t v : restore)
           for (uint32_t o = around.offset[v]; o < around.offset[v + 1]; ++o)
             for (uint32_t u : faces[around.face[o]])
-              if (u >= s.first && s.placement[u - s.first] == kMidpoint) {
+              if (u >= s.first && s.placement[u - s.first] == kMidpoint && !pinned(u)) {
                 const auto& [a, b] = h.parent(u);
                 x[u] = 0.5 * (x[a] + x[b]);
                 changed.push_back(u);

@@ -77,7 +77,7 @@ std::vector<uint32_t> Untangler::run(const std::vector<Tri>& faces, const Vertex
     for (uint32_t f = 0; f < faces.size(); ++f)
       if (flip[f])
         for (uint32_t v : faces[f])
-          if (v >= first_movable || round >= rounds / 2) vs.push_back(v);
+          if ((v >= first_movable || round >= rounds / 2) && !pinned(v)) vs.push_back(v);
     if (vs.empty()) break;
     std::sort(vs.begin(), vs.end());
     vs.erase(std::unique(vs.begin(), vs.end()), vs.end());
@@ -114,7 +114,7 @@ std::vector<uint32_t> Untangler::relax_clusters(const std::vector<Tri>& faces,
   }
   std::vector<uint32_t> vs;
   for (uint32_t v = 0; v < nv; ++v)
-    if (in[v] && interior(v, faces, around)) vs.push_back(v);
+    if (in[v] && interior(v, faces, around) && !pinned(v)) vs.push_back(v);
   if (vs.empty()) return {};
   // Clusters: connected components of the relaxed vertices (union-find over their edges).
   std::vector<uint32_t> parent(nv);

@@ -40,6 +40,8 @@ class Untangler {
   // acos(m) from it count as marginal (flag 2 in `flip`; 1: against the input, 0: fine): moves
   // then also lower the number of those, never at the cost of a face against the input.
   void set_margin(double m) { margin_ = m; }
+  // Vertices that never move (per vertex, nonzero: pinned; the vertices on creases), or null.
+  void set_pinned(const std::vector<uint8_t>* pinned) { pinned_ = pinned; }
   // The flag of triangle (a, b, c): the report's check (flipped_against_input), and the margin.
   uint8_t classify(const Vec3d& a, const Vec3d& b, const Vec3d& c) const;
 
@@ -78,6 +80,8 @@ class Untangler {
   const SurfaceIndex& index_;
   std::vector<Vec3d> normal_;
   double margin_ = 0;
+  const std::vector<uint8_t>* pinned_ = nullptr;
+  bool pinned(uint32_t v) const { return pinned_ && v < pinned_->size() && (*pinned_)[v]; }
 };
 
 }  // namespace srwave::remesh_detail

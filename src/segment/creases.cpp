@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "srwave/segment.h"
+#include "srwave/topology.h"
 
 namespace srwave {
 
@@ -23,81 +24,11 @@ uint64_t edge_key(uint32_t a, uint32_t b) {
 
 }  // namespace
 
-std::vector<uint8_t> crease_base_edges(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                       double crease_angle_degrees,
-                                       std::vector<std::array<uint32_t, 2>>* edges) {
+Result<std::vector<uint8_t>> crease_base_edges(const SrHierarchy& h,
+                                               std::span<const Vec3d> positions,
+                                               double crease_angle_degrees,
+                                               std::vector<std::array<uint32_t, 2>>* edges) {
   edges->clear();
-  for (const Tri& t : h.base_triangles)
-    for (int k = 0; k < 3; ++k)
-      if (t[k] < t[(k + 1) % 3]) edges->push_back({t[k], t[(k + 1) % 3]});
-  // Base edges of one face only (the boundary) have their other half missing: add them too.
-  {
-    std::unordered_map<uint64_t, int> seen;
-    for (const Tri& t : h.base_triangles)
-      for (int k = 0; k < 3; ++k) ++seen[edge_key(t[k], t[(k + 1) % 3])];
-    for (const Tri& t : h.base_triangles)
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t a = t[k], b = t[(k + 1) % 3];
-        if (a > b && seen[edge_key(a, b)] == 1) edges->push_back({b, a});
-      }
-  }
-  std::vector<uint8_t> crease(edges->size(), 0);
-  const int levels = h.levels();
-  if (levels < 1 || !(crease_angle_degrees > 0)) return crease;
-  // The odd vertex on each edge of the hierarchy, by its two parents.
-  std::unordered_map<uint64_t, uint32_t> middle;
-  middle.reserve(h.total_vertex_count() - h.vertex_count[0]);
-  for (uint32_t v = h.vertex_count[0]; v < h.total_vertex_count(); ++v) {
-    const auto& [a, b] = h.parent(v);
-    middle.emplace(edge_key(a, b), v);
-  }
-  // The finest edges along each base edge, and which base edge they lie on.
-  std::unordered_map<uint64_t, uint32_t> finest_on;
-  std::vector<std::array<uint32_t, 2>> stack;
-  for (uint32_t e = 0; e < edges->size(); ++e) {
-    stack.assign(1, (*edges)[e]);
-    for (int j = 0; j < levels; ++j) {
-      std::vector<std::array<uint32_t, 2>> next;
-      for (const auto& [a, b] : stack) {
-        auto it = middle.find(edge_key(a, b));
-        if (it == middle.end()) continue;
-        next.push_back({a, it->second});
-        next.push_back({it->second, b});
-      }
-      stack.swap(next);
-    }
-    for (const auto& [a, b] : stack) finest_on.emplace(edge_key(a, b), e);
-  }
-  // Per finest edge on a base edge: the normals of its faces (two inside the mesh).
-  std::unordered_map<uint64_t, std::array<Vec3d, 2>> normals;
-  std::unordered_map<uint64_t, int> seen;
-  for (const Tri& t : level_triangles(h, levels)) {
-    const Vec3d n =
-        normalized(cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]));
-    for (int k = 0; k < 3; ++k) {
-      const uint64_t key = edge_key(t[k], t[(k + 1) % 3]);
-      if (!finest_on.count(key)) continue;
-      int& count = seen[key];
-      if (count < 2) normals[key][count] = n;
-      ++count;
-    }
-  }
-  // A base edge is a crease when at least half of its finest edges bend by more than the angle.
-  const double min_cos = std::cos(crease_angle_degrees * std::numbers::pi / 180);
-  std::vector<uint32_t> bent(edges->size(), 0), total(edges->size(), 0);
-  for (const auto& [key, e] : finest_on) {
-    ++total[e];
-    auto it = seen.find(key);
-    if (it == seen.end() || it->second != 2) continue;
-    const auto& n = normals[key];
-    if (dot(n[0], n[1]) < min_cos) ++bent[e];
-  }
-  for (uint32_t e = 0; e < edges->size(); ++e) crease[e] = total[e] > 0 && 2 * bent[e] >= total[e];
-  return crease;
-}
-
-Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                        double crease_angle_degrees) {
   if (h.levels() < 1)
     return make_error(ErrorCode::kNotSemiRegular,
                       "crease patches need at least one level of subdivision above the base mesh");
@@ -105,15 +36,73 @@ Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Ve
     return make_error(ErrorCode::kInvalidMesh,
                       fmt::format("crease patches: {} positions for a hierarchy of {} vertices",
                                   positions.size(), h.total_vertex_count()));
+  for (const Vec3d& p : positions)
+    if (!is_finite(p))
+      return make_error(ErrorCode::kInvalidMesh, "crease patches: a position is not finite");
+  auto base = build_connectivity(h.base_triangles, h.base_vertex_count(), "base mesh");
+  if (!base) return base.error();
+  // Each base edge once: its first halfedge in halfedge order.
+  std::vector<uint32_t> first_halfedge;
+  for (uint32_t he = 0; he < base->halfedge_count(); ++he)
+    if (base->twin[he] == kNoIndex || he < base->twin[he]) {
+      first_halfedge.push_back(he);
+      const uint32_t a = base->source(he), b = base->target(he);
+      edges->push_back({std::min(a, b), std::max(a, b)});
+    }
+  std::vector<uint8_t> crease(edges->size(), 0);
+  if (!(crease_angle_degrees > 0)) return crease;
+  const int levels = h.levels();
+  const std::vector<Tri> finest = level_triangles(h, levels);
+  // The finest halfedges along base halfedge `he`, from its source to its target: halfedge
+  // 3 f + k of a level splits into halfedge k of child k and halfedge k of child (k + 1) % 3
+  // (docs/wavelet.md, the hierarchy's child order).
+  std::vector<uint32_t> along, next;
+  auto finest_along = [&](uint32_t he, std::vector<uint32_t>* out) {
+    out->assign(1, he);
+    for (int j = 0; j < levels; ++j) {
+      next.clear();
+      for (uint32_t g : *out) {
+        const uint32_t f = g / 3, k = g % 3;
+        next.push_back(3 * (4 * f + k) + k);
+        next.push_back(3 * (4 * f + (k + 1) % 3) + k);
+      }
+      out->swap(next);
+    }
+  };
+  auto normal = [&](uint32_t face) {
+    const Tri& t = finest[face];
+    return normalized(cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]));
+  };
+  // A base edge is a crease when at least half of its finest edges bend by more than the angle
+  // (a finest face of no area has no normal: its edge does not count as bent).
+  const double min_cos = std::cos(crease_angle_degrees * std::numbers::pi / 180);
+  std::vector<uint32_t> other_side;
+  for (size_t e = 0; e < edges->size(); ++e) {
+    const uint32_t he = first_halfedge[e], twin = base->twin[he];
+    if (twin == kNoIndex) continue;  // the boundary
+    finest_along(he, &along);
+    finest_along(twin, &other_side);
+    const size_t n = along.size();
+    size_t bent = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const Vec3d a = normal(along[i] / 3), b = normal(other_side[n - 1 - i] / 3);
+      if (squared_norm(a) > 0 && squared_norm(b) > 0 && dot(a, b) < min_cos) ++bent;
+    }
+    crease[e] = 2 * bent >= n;
+  }
+  return crease;
+}
+
+Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Vec3d> positions,
+                                        double crease_angle_degrees) {
   if (!(crease_angle_degrees > 0 && crease_angle_degrees < 180))
     return make_error(
         ErrorCode::kInvalidArgument,
         fmt::format("crease angle must be in (0, 180) degrees, got {}", crease_angle_degrees));
-  for (const Vec3d& p : positions)
-    if (!is_finite(p))
-      return make_error(ErrorCode::kInvalidMesh, "crease patches: a position is not finite");
   std::vector<std::array<uint32_t, 2>> edges;
-  const std::vector<uint8_t> crease = crease_base_edges(h, positions, crease_angle_degrees, &edges);
+  auto found = crease_base_edges(h, positions, crease_angle_degrees, &edges);
+  if (!found) return found.error();
+  const std::vector<uint8_t>& crease = *found;
   std::unordered_map<uint64_t, uint8_t> is_crease;
   for (size_t e = 0; e < edges.size(); ++e)
     is_crease[edge_key(edges[e][0], edges[e][1])] = crease[e];
