@@ -356,6 +356,29 @@ std::string write_sr(const SrMesh& sr, const std::string& path) {
   return path;
 }
 
+// --creases: the cube's six sides, each its own colour; the roughness options exclude it.
+TEST(SegmentCli, CreasePatches) {
+  const std::string dir = testing::temp_dir();
+  const std::string in =
+      write_sr(testing::subdivide(shapes::cube(), 3, Predictor::kLazy), dir + "/cube.ply");
+  const std::string out = dir + "/cube-seg.ply";
+  const auto r = testing::run_cli({"segment", in, "-o", out, "--creases", "30", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["level"], 0);
+  EXPECT_EQ(j["creases"], 30.0);
+  ASSERT_EQ(j["patches"].size(), 6u);
+  for (const auto& p : j["patches"]) EXPECT_EQ(p["faces"], 2);
+  auto mesh = read_mesh(out);
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  std::set<std::array<uint8_t, 3>> colours;
+  for (const Rgb8& c : mesh->colors) colours.insert({c.r, c.g, c.b});
+  EXPECT_EQ(colours.size(), 6u);
+  EXPECT_EQ(
+      testing::run_cli({"segment", in, "-o", out, "--creases", "30", "--clusters", "3"}).exit_code,
+      2);
+}
+
 TEST(SegmentCli, WritesColouredMeshAndJson) {
   const std::string dir = testing::temp_dir();
   const std::string in = write_sr(noisy_sphere(5, 0.02, 0.5), dir + "/cap.ply");

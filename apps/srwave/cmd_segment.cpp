@@ -1,5 +1,5 @@
 // srwave segment SR_MESH -o SEG.ply [--level c] [--clusters k] [--color patch|cluster|roughness]
-//                [--min-patch-faces N] [--face-interiors] [--json]
+//                [--min-patch-faces N] [--face-interiors] [--creases DEG] [--json]
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -18,6 +18,7 @@ namespace {
 struct SegmentCliOptions {
   std::string input, output;
   SegmentOptions segment;
+  double creases = 0;  // > 0: patches between creases instead
   std::string color = "patch";
   bool json = false;
 };
@@ -80,9 +81,12 @@ int run_segment(const SegmentCliOptions& o) {
   std::vector<Vec3d> positions(h.total_vertex_count());
   for (uint32_t v = 0; v < positions.size(); ++v)
     positions[v] = mesh->positions[detected->input_vertex[v]];
-  std::vector<Vec3d> data = positions;
-  analyze(h, build_stencils(h, Predictor::kButterfly), data);
-  auto seg = segment(h, data, o.segment);
+  auto seg = [&] {
+    if (o.creases > 0) return segment_by_creases(h, positions, o.creases);
+    std::vector<Vec3d> data = positions;
+    analyze(h, build_stencils(h, Predictor::kButterfly), data);
+    return segment(h, data, o.segment);
+  }();
   if (!seg) {
     Error e = seg.error();
     e.message = o.input + ": " + e.message;
@@ -104,7 +108,7 @@ int run_segment(const SegmentCliOptions& o) {
     // Roughness lives on the vertices of level c; finer vertices interpolate linearly along the
     // hierarchy (midpoint of their parent edge), i.e. barycentrically inside each level-c face.
     std::vector<double> r(out.positions.size(), 0.0);
-    std::copy(s.vertex_roughness.begin(), s.vertex_roughness.end(), r.begin());
+    std::copy(s.vertex_roughness.begin(), s.vertex_roughness.end(), r.begin());  // none: creases
     for (uint32_t v = h.vertex_count[s.level]; v < r.size(); ++v) {
       const auto& [a, b] = h.parent(v);
       r[v] = 0.5 * (r[a] + r[b]);
@@ -130,6 +134,7 @@ int run_segment(const SegmentCliOptions& o) {
     j["clusters"] = s.clusters;
     j["color"] = o.color;
     j["min_patch_faces"] = o.segment.min_patch_faces;
+    if (o.creases > 0) j["creases"] = o.creases;
     j["face_interiors"] = o.segment.include_face_interiors;
     j["level_faces"] = s.face_patch.size();
     j["finest_faces"] = out.triangles.size();
@@ -170,17 +175,29 @@ void add_segment_command(CLI::App& app, CommandList& commands) {
       ->required();
   sub->add_option("-o,--output", options->output, "Coloured finest mesh to write (.ply or .obj)")
       ->required();
-  sub->add_option("--level", options->segment.level,
-                  "Coarse level to segment (default: max(J - 3, 0), three finer levels)")
-      ->check(CLI::NonNegativeNumber);
-  sub->add_option("--clusters", options->segment.clusters, "K-means clusters (0 = smoothest)")
-      ->check(CLI::Range(1, kMaxClusters))
-      ->capture_default_str();
-  sub->add_option("--min-patch-faces", options->segment.min_patch_faces,
-                  "Smaller patches (faces of the coarse level) merge into a neighbour")
-      ->capture_default_str();
-  sub->add_flag("--face-interiors", options->segment.include_face_interiors,
-                "Also average the coefficients inside each coarse face into its three edges");
+  auto* level = sub->add_option("--level", options->segment.level,
+                                "Coarse level to segment (default: max(J - 3, 0), three finer "
+                                "levels)")
+                    ->check(CLI::NonNegativeNumber);
+  auto* clusters =
+      sub->add_option("--clusters", options->segment.clusters, "K-means clusters (0 = smoothest)")
+          ->check(CLI::Range(1, kMaxClusters))
+          ->capture_default_str();
+  auto* min_faces =
+      sub->add_option("--min-patch-faces", options->segment.min_patch_faces,
+                      "Smaller patches (faces of the coarse level) merge into a neighbour")
+          ->capture_default_str();
+  auto* interiors =
+      sub->add_flag("--face-interiors", options->segment.include_face_interiors,
+                    "Also average the coefficients inside each coarse face into its three edges");
+  sub->add_option("--creases", options->creases,
+                  "patches between creases instead: base edges whose finest edges bend by more "
+                  "than this many degrees bound them (level 0, one cluster)")
+      ->check(CLI::Range(0.0, 180.0))
+      ->excludes(level)
+      ->excludes(clusters)
+      ->excludes(min_faces)
+      ->excludes(interiors);
   sub->add_option("--color", options->color, "Vertex colours of the output")
       ->check(CLI::IsMember({"patch", "cluster", "roughness"}))
       ->capture_default_str();
