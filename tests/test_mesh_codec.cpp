@@ -337,6 +337,25 @@ TEST(MeshCodec, EveryPrefixDecodesProgressively) {
 
 // PB and PB-SYM: a patch decoded alone (global, border and its own stream) reproduces its part
 // of the full decode exactly.
+// Patch p decoded alone (no other patch's data): how many of the vertices it decodes differ from
+// the full decode `full` (and how many it decodes, in `checked`); SIZE_MAX if it fails.
+size_t differs_alone(const std::string& file, const PatchTransform& transform,
+                     const DecodedMesh& full, uint32_t p, size_t* checked) {
+  DecodeOptions alone;
+  alone.default_patch_bytes = 0;
+  alone.patch_bytes = {{p, UINT64_MAX}};
+  auto d = decode_mesh(bytes_of(file), alone);
+  if (!d.ok()) return SIZE_MAX;
+  size_t differ = 0;
+  *checked = 0;
+  for (uint32_t v = 0; v < d->positions.size(); ++v) {
+    if (!decodes_with(transform, v, p)) continue;
+    ++*checked;
+    differ += d->positions[v] != full.positions[v];
+  }
+  return differ;
+}
+
 TEST(MeshCodec, PatchesDecodeIndependently) {
   for (BorderRule rule : {BorderRule::kPB, BorderRule::kPBSym})
     for (bool lifted : {false, true}) {
@@ -355,17 +374,8 @@ TEST(MeshCodec, PatchesDecodeIndependently) {
       ASSERT_TRUE(transform.ok());
       ASSERT_GE(transform->patch_count, 2u);
       for (uint32_t p = 0; p < transform->patch_count; ++p) {
-        DecodeOptions alone;
-        alone.default_patch_bytes = 0;
-        alone.patch_bytes = {{p, UINT64_MAX}};
-        auto d = decode_mesh(bytes_of(e->file), alone);
-        ASSERT_TRUE(d.ok());
-        size_t checked = 0, differ = 0;
-        for (uint32_t v = 0; v < d->positions.size(); ++v) {
-          if (!decodes_with(*transform, v, p)) continue;
-          ++checked;
-          differ += d->positions[v] != full->positions[v];
-        }
+        size_t checked = 0;
+        const size_t differ = differs_alone(e->file, *transform, *full, p, &checked);
         EXPECT_GT(checked, 0u);
         EXPECT_EQ(differ, 0u) << border_rule_name(rule) << (lifted ? " lifted" : "") << " patch "
                               << p;
@@ -410,14 +420,9 @@ TEST(MeshCodec, CreasePatchesFollowTheCreases) {
       build_patch_transform(full->hierarchy, full->segmentation_level, full->face_patch, o.border);
   ASSERT_TRUE(transform.ok());
   for (uint32_t p = 0; p < transform->patch_count; ++p) {
-    DecodeOptions alone;
-    alone.default_patch_bytes = 0;
-    alone.patch_bytes = {{p, UINT64_MAX}};
-    auto d = decode_mesh(bytes_of(creased->file), alone);
-    ASSERT_TRUE(d.ok());
-    size_t differ = 0;
-    for (uint32_t v = 0; v < d->positions.size(); ++v)
-      differ += decodes_with(*transform, v, p) && d->positions[v] != full->positions[v];
+    size_t checked = 0;
+    const size_t differ = differs_alone(creased->file, *transform, *full, p, &checked);
+    EXPECT_GT(checked, 0u);
     EXPECT_EQ(differ, 0u) << "patch " << p;
   }
   o.crease_angle_degrees = 0;
