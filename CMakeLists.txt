@@ -53,6 +53,7 @@ add_library(srwave_mesh
   src/mesh/io_off_obj.cpp
   src/mesh/io_stl.cpp
   src/mesh/topology.cpp
+  src/mesh/creases.cpp
   src/mesh/checksum.cpp
   src/mesh/shapes.cpp)
 target_include_directories(srwave_mesh PUBLIC include PRIVATE src)

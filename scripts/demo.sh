@@ -4,18 +4,15 @@
 # a prefix of one, and one patch alone), measures each against the input and prints the
 # rate-distortion table next to Draco's.
 # Usage: scripts/demo.sh [MESH [OPTION...]]: the OPTIONs go to every `srwave encode` and `srwave
-# rd` (default: the CGAL sample fandisk.off, a CAD part, with --creases 30: its creases stay on
-# base edges and bound the patches). Outputs: build/demo/.
+# rd` (default: the CGAL sample fandisk.off, a CAD part: the automatic --creases keeps its creases
+# on base edges and cuts the patches along them). Outputs: build/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh >/dev/null
 build_dir=${SRWAVE_BUILD_DIR:-build}
 srwave="$build_dir/srwave"
-if [[ $# -eq 0 ]]; then
-  set -- "$build_dir/data-cache/data/meshes/fandisk.off" --creases 30
-fi
-mesh=$1
-shift
+mesh=${1:-$build_dir/data-cache/data/meshes/fandisk.off}
+shift || true
 options=("$@")
 out="$build_dir/demo"
 mkdir -p "$out"

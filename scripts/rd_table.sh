@@ -17,7 +17,7 @@ runs=(
   "bunny00|bunny00|"
   "lion-head|lion-head|--base-vertices 500 --levels 4 --base-max-error 0.5"
   "elephant|elephant|"
-  "fandisk|fandisk|--creases 30"
+  "fandisk|fandisk|"
   "camel|camel|--remesh never"
   "camel-remeshed|camel|--base-vertices 825 --levels 4 --base-max-error 0.5"
 )

@@ -225,29 +225,55 @@ TEST(CodecCli, IrregularInputIsRemeshedFirst) {
 // along them (several patches with one roughness cluster); the plain run is one patch.
 TEST(CodecCli, CreasesOption) {
   const std::string dir = testing::temp_dir();
-  std::vector<std::string> args = {
-      "encode", sample_mesh("fandisk.off"), "-o",  dir + "/fd.srw", "--bpv", "4",        "--levels",
-      "3",      "--base-vertices",          "100", "--clusters",    "1",     "--border", "pb",
-      "--json"};
+  // clang-format off
+  std::vector<std::string> args = {"encode", sample_mesh("fandisk.off"), "-o", dir + "/fd.srw",
+                                   "--bpv", "4", "--levels", "3", "--base-vertices", "100",
+                                   "--clusters", "1", "--border", "pb", "--json"};
+  // clang-format on
+  auto automatic = run_cli(args);  // the default, auto: fandisk is a CAD part
+  ASSERT_EQ(automatic.exit_code, 0) << automatic.err;
+  const auto a = nlohmann::json::parse(automatic.out);
+  EXPECT_EQ(a["crease_angle_degrees"], 45.0);
+  EXPECT_GE(a["patches"].get<int>(), 8);  // fandisk's sides between its creases
+  args.insert(args.end(), {"--creases", "off"});
   auto plain = run_cli(args);
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
   EXPECT_EQ(nlohmann::json::parse(plain.out)["patches"], 1);
-  args.insert(args.end(), {"--creases", "30"});
+  EXPECT_EQ(nlohmann::json::parse(plain.out)["crease_angle_degrees"], 0.0);
+  args.back() = "30";
   auto creased = run_cli(args);
   ASSERT_EQ(creased.exit_code, 0) << creased.err;
   const auto j = nlohmann::json::parse(creased.out);
-  EXPECT_GE(j["patches"].get<int>(), 8);  // fandisk's sides between its creases
+  EXPECT_GE(j["patches"].get<int>(), 8);
   EXPECT_EQ(j["segmentation_level"], 0);
+  EXPECT_EQ(j["crease_angle_degrees"], 30.0);
   auto info = run_cli({"info", dir + "/fd.srw", "--json"});
   ASSERT_EQ(info.exit_code, 0) << info.err;
   auto remeshed = run_cli({"remesh", sample_mesh("fandisk.off"), "-o", dir + "/fd.ply",
                            "--base-vertices", "100", "--levels", "3", "--creases", "30", "--json"});
   ASSERT_EQ(remeshed.exit_code, 0) << remeshed.err;
   EXPECT_EQ(nlohmann::json::parse(remeshed.out)["flipped_faces"], 0);
-  EXPECT_EQ(
-      run_cli({"encode", sample_mesh("fandisk.off"), "-o", dir + "/bad.srw", "--creases", "200"})
-          .exit_code,
-      2);
+  EXPECT_EQ(nlohmann::json::parse(remeshed.out)["crease_angle_degrees"], 30.0);
+  // An organic mesh: auto keeps no creases, and codes what --creases off codes.
+  std::string files[2];
+  for (int k = 0; k < 2; ++k) {
+    const std::string out = dir + "/el" + std::to_string(k) + ".srw";
+    std::vector<std::string> el = {
+        "encode", sample_mesh("elephant.off"), "-o", out, "--bpv", "12", "--levels",
+        "3",      "--base-vertices",           "300"};
+    if (k) el.insert(el.end(), {"--creases", "off"});
+    auto r = run_cli(el);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    files[k] = slurp(out);
+  }
+  EXPECT_FALSE(files[0].empty());
+  EXPECT_EQ(files[0], files[1]);
+  for (const char* bad : {"200", "180", "sharp", "-5"})
+    EXPECT_EQ(
+        run_cli({"encode", sample_mesh("fandisk.off"), "-o", dir + "/bad.srw", "--creases", bad})
+            .exit_code,
+        2)
+        << bad;
 }
 
 TEST(CodecCli, BadInputAndUsage) {

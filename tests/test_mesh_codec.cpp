@@ -440,9 +440,18 @@ TEST(MeshCodec, CreasePatchesFollowTheCreases) {
   auto smooth_full = encode_mesh(cube.hierarchy, cube.positions, o);
   ASSERT_TRUE(creased_full.ok() && smooth_full.ok());
   EXPECT_LT(creased_full->file.size(), 0.7 * smooth_full->file.size());  // measured 2072, 4550
-  o.crease_angle_degrees = 180;
-  EXPECT_EQ(encode_mesh(cube.hierarchy, cube.positions, o).error().code,
-            ErrorCode::kInvalidArgument);
+  // The automatic choice (the default) takes the creases: the cube's edges are long chains.
+  o.crease_angle_degrees = -1;
+  auto automatic = encode_mesh(cube.hierarchy, cube.positions, o);
+  ASSERT_TRUE(automatic.ok()) << automatic.error().message;
+  EXPECT_EQ(automatic->crease_angle_degrees, kAutoCreaseAngle);
+  EXPECT_EQ(automatic->patch_count, 6u);
+  EXPECT_EQ(EncodeOptions{}.crease_angle_degrees, -1.0);
+  for (double angle : {180.0, std::nan("")}) {
+    o.crease_angle_degrees = angle;
+    EXPECT_EQ(encode_mesh(cube.hierarchy, cube.positions, o).error().code,
+              ErrorCode::kInvalidArgument);
+  }
 }
 
 // A decoder opened once on the fixed chunks decodes growing prefixes (a stream arriving) and
@@ -790,6 +799,7 @@ TEST(MeshCodec, AutoTransformKeepsTheBetterCoding) {
   testing::add_noise(cube.positions, 0.002, 5);
   auto encode = [&](EncodeOptions o, WaveletTransform t) {
     o.transform = t;
+    o.crease_angle_degrees = 0;  // the roughness segmentation (the automatic choice: the sides)
     return encode_mesh(cube.hierarchy, cube.positions, o);
   };
   auto coded = [&](EncodeOptions o, WaveletTransform t) {

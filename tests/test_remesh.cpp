@@ -13,6 +13,7 @@
 #include "remesh/remesh_internal.h"
 #include "shapes.h"
 #include "sr_test_util.h"
+#include "srwave/creases.h"
 #include "srwave/hierarchy.h"
 #include "srwave/mesh_io.h"
 #include "srwave/remesh.h"
@@ -283,6 +284,67 @@ TEST(RemeshCreases, CylinderRimsStayOnTheRims) {
       << r.report.distance.psnr_db << " " << plain->report.distance.psnr_db;
 }
 
+// The automatic crease angle: the statistics on shapes whose creases are known, and the choice on
+// CAD parts and organic samples (all CGAL ones: docs/remesh.md, "Creases").
+TEST(Creases, StatisticsAndTheAutomaticAngle) {
+  const testing::SrMesh fine = testing::subdivide(shapes::cube(), 3, Predictor::kLazy);
+  const TriMesh cube = finest_mesh(fine.hierarchy, fine.positions);
+  const CreaseStatistics s = crease_statistics(cube, 45);
+  EXPECT_EQ(s.edges, 12u * 8);  // 12 cube edges of 8 edges each
+  EXPECT_EQ(s.corners, 8u);
+  EXPECT_EQ(s.ends, 0u);
+  EXPECT_EQ(s.mesh_edges, cube.triangles.size() * 3 / 2);
+  EXPECT_EQ(crease_statistics(cube, 95).edges, 0u);  // it bends by 90 degrees
+  EXPECT_EQ(crease_statistics(cube, 0).edges, 0u);
+  EXPECT_EQ(crease_statistics(cube, std::nan("")).edges, 0u);
+  EXPECT_EQ(automatic_crease_angle(cube), kAutoCreaseAngle);
+  EXPECT_EQ(automatic_crease_angle(shapes::sphere(4)), 0.0);
+  EXPECT_EQ(automatic_crease_angle(shapes::torus(32, 16)), 0.0);
+  // A face of no area makes no crease: a T-junction closed by one, on a flat edge (a, b) of a
+  // side, splitting the face (a, b, c) at the edge's midpoint m.
+  TriMesh sliver = cube;
+  auto normal = [&](const Tri& t) {
+    const std::vector<Vec3d>& p = sliver.positions;
+    return normalized(cross(p[t[1]] - p[t[0]], p[t[2]] - p[t[0]]));
+  };
+  bool split = false;
+  for (size_t f = 0; f < cube.triangles.size() && !split; ++f)
+    for (int k = 0; k < 3 && !split; ++k) {
+      const Tri t = cube.triangles[f];
+      const uint32_t a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
+      for (const Tri& g : cube.triangles) {
+        const bool opposite =
+            (g[0] == b && g[1] == a) || (g[1] == b && g[2] == a) || (g[2] == b && g[0] == a);
+        if (!opposite || dot(normal(g), normal(t)) < 0.99) continue;
+        const uint32_t m = static_cast<uint32_t>(sliver.positions.size());
+        sliver.positions.push_back(0.5 * (sliver.positions[a] + sliver.positions[b]));
+        sliver.triangles[f] = {a, m, c};
+        sliver.triangles.push_back({m, b, c});
+        sliver.triangles.push_back({a, b, m});  // no area
+        split = true;
+        break;
+      }
+    }
+  ASSERT_TRUE(split);
+  EXPECT_EQ(crease_statistics(sliver, 45).edges, s.edges);
+  for (const char* name : {"fandisk.off", "elephant.off", "lion-head.off"}) {
+    auto m = read_mesh(testing::sample_mesh(name));
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    EXPECT_EQ(automatic_crease_angle(*m), std::string(name) == "fandisk.off" ? 45.0 : 0.0) << name;
+  }
+  // The remesher's default is the automatic choice, and its report says which.
+  RemeshOptions o;
+  o.base_vertices = 26;
+  o.levels = 2;
+  o.evaluate = false;
+  auto r = remesh(cube, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->report.crease_angle_degrees, kAutoCreaseAngle);
+  auto smooth = remesh(shapes::sphere(3), o);
+  ASSERT_TRUE(smooth.ok()) << smooth.error().message;
+  EXPECT_EQ(smooth->report.crease_angle_degrees, 0.0);
+}
+
 // Sides: the base faces connected without crossing a crease edge; the regions' masks then hold
 // only faces of the same side, so a new vertex never pierces the input across a crease.
 TEST(RemeshCreases, SidesSplitAtCreasesAndBoundTheRegions) {
@@ -441,7 +503,7 @@ TEST(Remesh, BadOptionsAreInvalidArguments) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
   o.levels = 0;
-  for (double angle : {-1.0, 180.0, std::nan("")}) {
+  for (double angle : {180.0, 270.0, std::nan("")}) {
     o.crease_angle_degrees = angle;
     auto c = remesh(shapes::sphere(2), o);
     ASSERT_FALSE(c.ok()) << angle;

@@ -347,6 +347,11 @@ TEST(SegmentCreases, CubeSidesAreThePatches) {
   ASSERT_TRUE(flat.ok());
   EXPECT_EQ(segment_by_creases(*flat, shapes::cube().positions, 30).error().code,
             ErrorCode::kNotSemiRegular);
+  // The automatic angle on SR meshes: the cube's creases are chains without ends; a smooth sphere
+  // has no crease base edge; a base with sharp edges that lie apart (a noisy cube's) has ends.
+  EXPECT_EQ(automatic_crease_angle(cube.hierarchy, cube.positions), kAutoCreaseAngle);
+  EXPECT_EQ(automatic_crease_angle(sphere.hierarchy, sphere.positions), 0.0);
+  EXPECT_EQ(automatic_crease_angle(*flat, shapes::cube().positions), 0.0);
 }
 
 // ---- CLI ----

@@ -88,9 +88,12 @@ int run_encode(const EncodeArgs& a) {
       e.header_bytes, e.base_bytes, e.segmentation_bytes, e.coefficient_bytes, e.container_bytes,
       e.layers);
   fmt::print(
-      "coding:  {}{}, border rule {}, tangent weight {:g}, base mesh at {} Draco bits{}\n",
+      "coding:  {}{}, {}border rule {}, tangent weight {:g}, base mesh at {} Draco bits{}\n",
       e.lifted ? "lifted Butterfly" : "Butterfly",
       o.transform == WaveletTransform::kAuto ? " (chosen by --transform auto)" : "",
+      e.crease_angle_degrees > 0
+          ? fmt::format("patches between creases of {:g} degrees, ", e.crease_angle_degrees)
+          : "",
       border_rule_name(o.border), e.tangent_weight, e.base_position_bits,
       e.base_normal_bits ? fmt::format(", normals refined by {} bits", e.base_normal_bits) : "");
   if (measured)

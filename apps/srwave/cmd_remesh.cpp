@@ -21,8 +21,8 @@ struct RemeshArgs {
   int levels = 0;
   uint32_t base_vertices = 0;
   size_t samples = 0;
-  double base_max_error = -1;  // percent of the diagonal; < 0: the library's default
-  double creases = 0;          // crease angle in degrees; 0: none
+  double base_max_error = -1;    // percent of the diagonal; < 0: the library's default
+  std::string creases = "auto";  // parse_crease_angle
   int threads = 0;
   bool json = false, no_flips = false, no_evaluate = false, no_capture = false;
 };
@@ -59,6 +59,7 @@ nlohmann::json report_json(const RemeshArgs& args, const RemeshReport& r) {
         {"faces", r.base_faces},
         {"flips", r.base_flips},
         {"max_input_distance_relative", r.base_error}}},
+      {"crease_angle_degrees", r.crease_angle_degrees},
       {"levels", r.levels},
       {"sr_vertices", r.sr_vertices},
       {"sr_faces", r.sr_faces},
@@ -99,6 +100,9 @@ void print_text(const RemeshArgs& args, const RemeshReport& r) {
       r.base_vertices, r.base_faces, r.base_flips, r.base_angles.min_degrees, 100 * r.base_error);
   fmt::print("output:   {}: {} levels, {} vertices, {} faces\n", args.output, r.levels,
              r.sr_vertices, r.sr_faces);
+  if (r.crease_angle_degrees > 0)
+    fmt::print("creases:  edges bending by more than {:g} degrees kept on base edges\n",
+               r.crease_angle_degrees);
   for (const RemeshLevelReport& l : r.level_reports)
     fmt::print(
         "level {:>2}: {:>9} new vertices, {:>9} pierced, {:>7} closest point, {:>7} relaxed, "
@@ -149,7 +153,9 @@ int run_remesh(const RemeshArgs& args) {
   options.levels = args.levels;
   options.base_vertices = args.base_vertices;
   if (args.base_max_error >= 0) options.base_max_error = args.base_max_error / 100;
-  options.crease_angle_degrees = args.creases;
+  auto creases = parse_crease_angle(args.creases);
+  if (!creases) return report_error(creases.error());
+  options.crease_angle_degrees = *creases;
   options.error_samples = args.samples;
   options.threads = args.threads;
   options.flip_base_edges = !args.no_flips;
@@ -199,10 +205,12 @@ void add_remesh_command(CLI::App& app, CommandList& commands) {
                               100 * kDefaultBaseMaxError))
       ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--creases", args->creases,
-                  "keep creases: input edges whose faces bend by more than this many degrees "
-                  "stay chains of base edges, and the new vertices on them stay on the crease "
-                  "(0: none)")
-      ->check(CLI::Range(0.0, 180.0));
+                  "DEG: keep creases, input edges whose faces bend by more than DEG degrees stay "
+                  "chains of base edges and the new vertices on them stay on the crease; off: "
+                  "none; auto: 45 on piecewise smooth (CAD) meshes, whose creases form long "
+                  "chains, off on others")
+      ->capture_default_str()
+      ->check(crease_angle_validator());
   sub->add_option("--samples", args->samples,
                   fmt::format("area samples per direction for the remeshing error [default: "
                               "metrics default, at most {}]",

@@ -65,11 +65,13 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--creases", a->creases,
-                  "crease patches: base edges whose faces bend by more than this many degrees "
-                  "bound the patches (border rule pb: predicted along the creases, never across), "
-                  "and the remeshing keeps the input's creases on base edges (0: none, the "
-                  "roughness segmentation)")
-      ->check(CLI::Range(0.0, 180.0));
+                  "DEG: crease patches, base edges whose faces bend by more than DEG degrees "
+                  "bound the patches (predicted along the creases, never across), and the "
+                  "remeshing keeps the input's creases on base edges; off: the roughness "
+                  "segmentation; auto: 45 on piecewise smooth (CAD) meshes, whose creases form "
+                  "long chains, off on others")
+      ->capture_default_str()
+      ->check(crease_angle_validator());
   sub->add_option("--remesh", a->remesh,
                   "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
                   "never (SR input only)")
@@ -88,7 +90,9 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   remesh.levels = a.levels;
   remesh.base_vertices = a.base_vertices;
   remesh.base_max_error = a.base_max_error / 100;
-  remesh.crease_angle_degrees = a.creases;
+  auto creases = parse_crease_angle(a.creases);
+  if (!creases) return creases.error();
+  remesh.crease_angle_degrees = *creases;
   remesh.evaluate = false;
   remesh.threads = a.threads;
   auto in = load_sr_input(a.input, remesh, *policy);
@@ -98,7 +102,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   o.border = *border;
   o.segment.clusters = a.clusters;
   o.segment.level = a.segment_level;
-  o.crease_angle_degrees = a.creases;
+  o.crease_angle_degrees = *creases;
   o.quantization_bits = a.quantization_bits;
   o.base_position_bits = a.base_bits;
   o.base_normal_bits = a.base_normal_bits;
@@ -149,6 +153,7 @@ nlohmann::json encoded_json(const EncodedMesh& e) {
           {"step", e.step},
           {"level_weights", e.level_weights},
           {"tangent_weight", e.tangent_weight},
+          {"crease_angle_degrees", e.crease_angle_degrees},
           {"base_position_bits", e.base_position_bits},
           {"base_normal_bits", e.base_normal_bits},
           {"transform", transform_name(e.lifted)},

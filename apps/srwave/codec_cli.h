@@ -23,8 +23,8 @@ struct CodecArgs {
   double tangent_weight = EncodeOptions{}.tangent_weight;
   int levels = 0;
   uint32_t base_vertices = 0;
-  double base_max_error = 0;  // percent of the diagonal; 0: no bound
-  double creases = 0;         // crease angle in degrees; 0: none
+  double base_max_error = 0;     // percent of the diagonal; 0: no bound
+  std::string creases = "auto";  // parse_crease_angle
 };
 // Registers IN and the options of CodecArgs on `sub`.
 void add_codec_options(CLI::App* sub, CodecArgs* a);

@@ -41,6 +41,32 @@ Result<RemeshPolicy> parse_remesh_policy(const std::string& name) {
                     "--remesh: expected auto, always or never, got '" + name + "'");
 }
 
+Result<double> parse_crease_angle(const std::string& text) {
+  if (text == "auto") return -1.0;
+  if (text == "off") return 0.0;
+  size_t used = 0;
+  double angle = -1;
+  try {
+    angle = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !(angle >= 0 && angle < 180))
+    return make_error(
+        ErrorCode::kInvalidArgument,
+        "--creases: expected auto, off or an angle in [0, 180) degrees, got '" + text + "'");
+  return angle;
+}
+
+CLI::Validator crease_angle_validator() {
+  return CLI::Validator(
+      [](std::string& text) {
+        auto angle = parse_crease_angle(text);
+        return angle ? std::string() : angle.error().message;
+      },
+      "auto|off|DEG");
+}
+
 Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, RemeshPolicy policy) {
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t) {

@@ -1,6 +1,8 @@
 // Loading what the codec commands take: an SR mesh as it is, or any manifold mesh remeshed.
 #pragma once
 
+#include <CLI/CLI.hpp>
+
 #include <string>
 #include <vector>
 
@@ -37,6 +39,11 @@ enum class RemeshPolicy {
 // mesh of 1 level over 2444 base vertices).
 inline constexpr int kMinCodecLevels = 3;
 Result<RemeshPolicy> parse_remesh_policy(const std::string& name);
+
+// --creases: "auto" (-1, the automatic choice), "off" (0) or an angle in [0, 180) degrees.
+Result<double> parse_crease_angle(const std::string& text);
+// The same as a CLI11 check (a usage error, exit 2).
+CLI::Validator crease_angle_validator();
 
 // Reads `path`; SR meshes are used as they are, others remeshed with `options` (base size
 // codec_base_vertices when 0; a progress bar on a terminal), as `policy` says.

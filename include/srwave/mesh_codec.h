@@ -56,8 +56,10 @@ struct EncodeOptions {
   // cluster); with the PB border rule the transform then predicts along the creases, never
   // across them. Meant for SR meshes whose base edges follow the creases
   // (RemeshOptions::crease_angle_degrees); segment.* and min_patch_share do not apply. 0: the
-  // roughness segmentation.
-  double crease_angle_degrees = 0;
+  // roughness segmentation. Negative, the default: automatic_crease_angle (segment.h), which
+  // finds the long crease chains such a remeshing leaves on the base edges of a CAD part, and
+  // none on other meshes.
+  double crease_angle_degrees = -1;
   // Quantisation floor: the finest level's step is q = bbox diagonal / 2^quantization_bits;
   // coarser levels get q / w_j (w_j: synthesis gain weight). Everything is coded down to it.
   int quantization_bits = 16;
@@ -113,8 +115,9 @@ struct EncodedMesh {
   uint32_t patch_count = 0;
   int segmentation_level = 0;
   double step = 0;
-  std::vector<double> level_weights;                 // w_j, j = 1..J
-  double tangent_weight = 1;                         // τ as stored (f32)
+  std::vector<double> level_weights;  // w_j, j = 1..J
+  double tangent_weight = 1;          // τ as stored (f32)
+  double crease_angle_degrees = 0;    // crease patches' angle (after the automatic choice; 0: none)
   int base_position_bits = 0, base_normal_bits = 0;  // the base mesh's precision (chosen)
   bool lifted = false;  // the lifted Butterfly was used (EncodeOptions::transform)
   uint64_t header_bytes = 0, base_bytes = 0, segmentation_bytes = 0, coefficient_bytes = 0,

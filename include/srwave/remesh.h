@@ -81,14 +81,16 @@ struct RemeshOptions {
   // repaired like a folded one.
   double min_angle_degrees = 1.0;
   // Creases: input edges whose two faces' normals differ by more than this many degrees (0: no
-  // creases). The base complex then keeps each crease as a chain of base edges (a crease vertex
+  // creases; negative, the default: automatic_crease_angle of the input, include/srwave/
+  // creases.h: kAutoCreaseAngle on piecewise smooth (CAD) meshes, none on scans and organic
+  // shapes). The base complex then keeps each crease as a chain of base edges (a crease vertex
   // is removed only along its crease, its corners and ends never), the parameterisation keeps the
   // crease on those edges, and the new vertices on them go to the crease itself (their parameter
   // points) and stay there; the others pierce only the input on their side of closed creases.
-  // Off by default: it pins the base on meshes with many short sharp edges (scans). With the
+  // Not for meshes with many short sharp edges (scans): it pins the base there. With the
   // codec's crease patches (EncodeOptions::crease_angle_degrees) the transform then predicts
   // along the creases and never across them (docs/remesh.md, "Creases").
-  double crease_angle_degrees = 0;
+  double crease_angle_degrees = -1;
   bool flip_base_edges = true;  // raise the base triangles' angles by edge flips
   // Finest-level vertices move onto input vertices the SR surface misses by more than half an
   // edge (thin fins and spikes: camel's mouth), where the faces around them keep facing the input.
@@ -138,7 +140,8 @@ struct RemeshReport {
   uint32_t input_vertices = 0, input_faces = 0;
   uint32_t base_vertices = 0, base_faces = 0;
   uint32_t base_flips = 0;
-  double base_error = 0;  // max distance of an input vertex to the base, / bbox diagonal
+  double base_error = 0;            // max distance of an input vertex to the base, / bbox diagonal
+  double crease_angle_degrees = 0;  // the creases kept (after the automatic choice; 0: none)
   int levels = 0;
   uint32_t sr_vertices = 0, sr_faces = 0;
   std::vector<RemeshLevelReport> level_reports;

@@ -25,6 +25,7 @@
 #include <span>
 #include <vector>
 
+#include "srwave/creases.h"
 #include "srwave/hierarchy.h"
 #include "srwave/result.h"
 #include "srwave/vec3.h"
@@ -91,6 +92,19 @@ std::vector<uint32_t> project_face_labels(const SrHierarchy& h, int from,
 // kInvalidArgument for an angle outside (0, 180).
 Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Vec3d> positions,
                                         double crease_angle_degrees);
+// The automatic crease angle of an SR mesh (EncodeOptions::crease_angle_degrees < 0):
+// kAutoCreaseAngle when its crease base edges at that angle are at least kMinAutoCreaseEdges,
+// with at most kMaxAutoCreaseBaseEnds crease ends per crease base edge (the crease chains that a
+// remeshing with creases leaves along a CAD part's creases end rarely; the few sharp base edges
+// of an organic SR mesh lie apart), else 0 (the roughness segmentation). Corners do not count
+// here: a base edge spans several input edges, so a box's creases are single base edges between
+// corners. Measured at 45 degrees (ends / crease base edges), the samples remeshed by default:
+// the CGAL CAD parts 0-0.21 (fandisk 2 / 92, blade 4 / 19, couplingdown 50 / 353, cheese 1 /
+// 1383, anchor, pinion, joint, cube-meshed 0), the organic ones 0.86 and more (camel as it is
+// 65 / 76, lion-head 16 / 14, elephant 33 / 20, camel remeshed 10 / 5) or none (armadillo,
+// bunny00).
+inline constexpr double kMaxAutoCreaseBaseEnds = 0.3;
+double automatic_crease_angle(const SrHierarchy& h, std::span<const Vec3d> positions);
 // The base edges (each once, in the order of its first halfedge; a < b) into `edges` and, per
 // edge, whether it is a crease as above (boundary edges never; all 0 for a non-positive angle).
 // Errors as segment_by_creases, but for the angle.

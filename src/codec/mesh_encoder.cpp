@@ -71,7 +71,9 @@ Status MeshEncoder::prepare_patches() {
   Stencils global = build_stencils(h, Predictor::kButterfly);
   analyze(h, global, global_detail, {.threads = o_.threads});
   // Crease patches (level 0) ignore the roughness segmentation's options.
-  const bool creases = o_.crease_angle_degrees > 0;
+  crease_angle_ =
+      o_.crease_angle_degrees < 0 ? automatic_crease_angle(h, target_) : o_.crease_angle_degrees;
+  const bool creases = crease_angle_ > 0;
   SegmentOptions so = o_.segment;
   if (so.level < 0) so.level = std::max(levels - 3, 0);
   if (so.level >= levels && !creases)
@@ -81,8 +83,8 @@ Status MeshEncoder::prepare_patches() {
   if (o_.min_patch_share > 0 && !creases)
     so.min_patch_faces = std::max(so.min_patch_faces,
                                   static_cast<size_t>(o_.min_patch_share * h.face_count[so.level]));
-  auto seg = creases ? segment_by_creases(h, target_, o_.crease_angle_degrees)
-                     : segment(h, global_detail, so);
+  auto seg =
+      creases ? segment_by_creases(h, target_, crease_angle_) : segment(h, global_detail, so);
   if (!seg) return seg.error();
   segmentation_ = std::move(seg.value());
   // One patch (one cluster, or small patches merged): the same said at level 0 codes one stream

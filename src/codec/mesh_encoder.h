@@ -99,6 +99,7 @@ class MeshEncoder {
   // τ as the file stores it (f32): the encoder uses that value, as the decoder will.
   double tangent_weight_ = static_cast<float>(o_.tangent_weight);
   double step_ = 0, diagonal_ = 0;
+  double crease_angle_ = 0;  // of the crease patches (0: the roughness segmentation)
   std::vector<StreamLayout> layouts_;
   std::vector<CodedStream> streams_;
   std::vector<uint8_t> header_, segmentation_bytes_;

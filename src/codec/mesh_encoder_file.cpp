@@ -59,8 +59,9 @@ Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const En
     return make_error(ErrorCode::kInvalidArgument, "give a byte budget or a PSNR target, not both");
   if (o.target_psnr < 0 || !std::isfinite(o.target_psnr))
     return make_error(ErrorCode::kInvalidArgument, "the PSNR target must be positive");
-  if (!(o.crease_angle_degrees >= 0 && o.crease_angle_degrees < 180))
-    return make_error(ErrorCode::kInvalidArgument, "the crease angle must be in [0, 180) degrees");
+  if (!(o.crease_angle_degrees < 180))
+    return make_error(ErrorCode::kInvalidArgument,
+                      "the crease angle must be below 180 degrees (negative: automatic)");
   if (!(o.min_patch_share >= 0 && o.min_patch_share <= 1))
     return make_error(ErrorCode::kInvalidArgument, "the minimum patch share must be in [0, 1]");
   if (!(o.tangent_weight >= format::kMinTangentWeight && o.tangent_weight <= 1))
@@ -322,6 +323,7 @@ Result<EncodedMesh> MeshEncoder::run() {
   out.step = step_;
   out.level_weights = weights_;
   out.tangent_weight = tangent_weight_;
+  out.crease_angle_degrees = crease_angle_;
   out.base_position_bits = base_.position_bits;
   out.base_normal_bits = base_.normal_bits;
   out.lifted = lifted_;

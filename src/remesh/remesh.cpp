@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "remesh_internal.h"
+#include "srwave/creases.h"
 #include "srwave/mesh_io.h"
 #include "srwave/topology.h"
 #include "srwave/wavelet.h"
@@ -316,8 +317,9 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
                       fmt::format("--levels must be in 0..{} (0: automatic)", kMaxLevels));
   if (!(opt.max_normal_distance > 0))
     return make_error(ErrorCode::kInvalidArgument, "the normal search distance must be positive");
-  if (!(opt.crease_angle_degrees >= 0 && opt.crease_angle_degrees < 180))
-    return make_error(ErrorCode::kInvalidArgument, "the crease angle must be in [0, 180) degrees");
+  if (!(opt.crease_angle_degrees < 180))
+    return make_error(ErrorCode::kInvalidArgument,
+                      "the crease angle must be below 180 degrees (negative: automatic)");
   SRWAVE_TRY(check_mesh_arrays(raw, name));
   if (raw.triangles.empty()) return make_error(ErrorCode::kInvalidMesh, name + ": no triangles");
   Validated v;
@@ -364,9 +366,10 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
                        : opt.base_vertices     ? 0
                                                : kDefaultBaseMaxError;
   const double max_error = bound > 0 ? bound * v.diagonal : std::numeric_limits<double>::infinity();
-  auto bases =
-      remesh_detail::build_base_complexes(input, targets, opt.flip_base_edges, max_error,
-                                          opt.crease_angle_degrees * std::numbers::pi / 180);
+  const double crease_angle =
+      opt.crease_angle_degrees < 0 ? automatic_crease_angle(input) : opt.crease_angle_degrees;
+  auto bases = remesh_detail::build_base_complexes(input, targets, opt.flip_base_edges, max_error,
+                                                   crease_angle * std::numbers::pi / 180);
   if (!bases) return bases.error();
   // Candidates from the smallest up; with explicit levels, those with an SR mesh of at most
   // kMaxDensity times the input (the smallest base is always a candidate).
@@ -425,6 +428,7 @@ Result<RemeshResult> run(const TriMesh& raw, const RemeshOptions& opt, const std
   rep.input_vertices = nv;
   rep.input_faces = static_cast<uint32_t>(input.triangles.size());
   rep.trials = std::move(trials);
+  rep.crease_angle_degrees = crease_angle;
   rep.seconds = seconds;
   rep.seconds.total = seconds_since(start);
   progress("done", 1.0);

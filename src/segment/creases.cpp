@@ -22,6 +22,26 @@ uint64_t edge_key(uint32_t a, uint32_t b) {
   return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
 }
 
+// The vertices of face f of `level`, from its base ancestor down through the child order
+// (include/srwave/hierarchy.h), without building the level's triangles.
+Tri face_triangle(const SrHierarchy& h, int level, uint32_t f) {
+  if (level == 0) return h.base_triangles[f];
+  const uint32_t parent = f / 4;
+  const Tri t = face_triangle(h, level - 1, parent);
+  const std::vector<uint32_t>& odd = h.edge_vertex[level - 1];
+  const uint32_t m0 = odd[3 * parent], m1 = odd[3 * parent + 1], m2 = odd[3 * parent + 2];
+  switch (f % 4) {
+    case 0:
+      return {t[0], m0, m2};
+    case 1:
+      return {m0, t[1], m1};
+    case 2:
+      return {m2, m1, t[2]};
+    default:
+      return {m0, m1, m2};
+  }
+}
+
 }  // namespace
 
 Result<std::vector<uint8_t>> crease_base_edges(const SrHierarchy& h,
@@ -52,7 +72,6 @@ Result<std::vector<uint8_t>> crease_base_edges(const SrHierarchy& h,
   std::vector<uint8_t> crease(edges->size(), 0);
   if (!(crease_angle_degrees > 0)) return crease;
   const int levels = h.levels();
-  const std::vector<Tri> finest = level_triangles(h, levels);
   // The finest halfedges along base halfedge `he`, from its source to its target: halfedge
   // 3 f + k of a level splits into halfedge k of child k and halfedge k of child (k + 1) % 3
   // (docs/wavelet.md, the hierarchy's child order).
@@ -70,7 +89,7 @@ Result<std::vector<uint8_t>> crease_base_edges(const SrHierarchy& h,
     }
   };
   auto normal = [&](uint32_t face) {
-    const Tri& t = finest[face];
+    const Tri t = face_triangle(h, levels, face);
     return normalized(cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]));
   };
   // A base edge is a crease when at least half of its finest edges bend by more than the angle
@@ -138,6 +157,25 @@ Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Ve
   s.cluster_centres.assign(1, 0.0);
   s.patch_roughness.assign(patches, 0.0);
   return s;
+}
+
+double automatic_crease_angle(const SrHierarchy& h, std::span<const Vec3d> positions) {
+  std::vector<std::array<uint32_t, 2>> edges;
+  auto crease = crease_base_edges(h, positions, kAutoCreaseAngle, &edges);
+  if (!crease) return 0;
+  std::vector<uint32_t> degree(h.base_vertex_count(), 0);
+  size_t count = 0;
+  for (size_t e = 0; e < edges.size(); ++e)
+    if ((*crease)[e]) {
+      ++count;
+      ++degree[edges[e][0]];
+      ++degree[edges[e][1]];
+    }
+  size_t ends = 0;
+  for (uint32_t d : degree) ends += d == 1;
+  return count >= kMinAutoCreaseEdges && double(ends) <= kMaxAutoCreaseBaseEnds * double(count)
+             ? kAutoCreaseAngle
+             : 0.0;
 }
 
 }  // namespace srwave

@@ -1,0 +1,49 @@
+// Crease statistics and the automatic crease angle (include/srwave/creases.h).
+#include "srwave/creases.h"
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "srwave/topology.h"
+
+namespace srwave {
+
+CreaseStatistics crease_statistics(const TriMesh& mesh, double angle_degrees) {
+  CreaseStatistics s;
+  if (!(angle_degrees > 0 && angle_degrees < 180)) return s;
+  auto c = build_connectivity(mesh.triangles, static_cast<uint32_t>(mesh.positions.size()));
+  if (!c) return s;
+  std::vector<Vec3d> normal(mesh.triangles.size());
+  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Tri& t = mesh.triangles[f];
+    normal[f] = normalized(cross(mesh.positions[t[1]] - mesh.positions[t[0]],
+                                 mesh.positions[t[2]] - mesh.positions[t[0]]));
+  }
+  const double min_cos = std::cos(angle_degrees * std::numbers::pi / 180);
+  std::vector<uint32_t> degree(mesh.positions.size(), 0);
+  for (uint32_t h = 0; h < c->halfedge_count(); ++h) {
+    const uint32_t twin = c->twin[h];
+    if (twin != kNoIndex && twin < h) continue;  // each edge once
+    ++s.mesh_edges;
+    if (twin == kNoIndex) continue;
+    const Vec3d &a = normal[h / 3], &b = normal[twin / 3];
+    if (!(squared_norm(a) > 0 && squared_norm(b) > 0) || !(dot(a, b) < min_cos)) continue;
+    ++s.edges;
+    ++degree[c->source(h)];
+    ++degree[c->target(h)];
+  }
+  for (uint32_t d : degree) {
+    s.ends += d == 1;
+    s.corners += d >= 3;
+  }
+  return s;
+}
+
+double automatic_crease_angle(const TriMesh& mesh) {
+  const CreaseStatistics s = crease_statistics(mesh, kAutoCreaseAngle);
+  return s.edges >= kMinAutoCreaseEdges && s.breaks() <= kMaxAutoCreaseBreaks ? kAutoCreaseAngle
+                                                                              : 0.0;
+}
+
+}  // namespace srwave
