@@ -327,6 +327,15 @@ TEST(Creases, StatisticsAndTheAutomaticAngle) {
     }
   ASSERT_TRUE(split);
   EXPECT_EQ(crease_statistics(sliver, 45).edges, s.edges);
+  // Sharp edges that end: a sphere with noise, like a scan (its sharp edges lie scattered). Six
+  // spikes pulled out of a sphere instead make closed stars (tip, spokes, the ring where each
+  // cone meets the sphere): no ends, so creases, which is what such cones want.
+  TriMesh noisy = shapes::sphere(4);
+  testing::add_noise(noisy.positions, 0.015, 3);
+  const CreaseStatistics scattered = crease_statistics(noisy, 45);
+  EXPECT_GE(scattered.edges, kMinAutoCreaseEdges);
+  EXPECT_GT(scattered.end_share(), kMaxAutoCreaseEnds);
+  EXPECT_EQ(automatic_crease_angle(noisy), 0.0);
   for (const char* name : {"fandisk.off", "elephant.off", "lion-head.off"}) {
     auto m = read_mesh(testing::sample_mesh(name));
     ASSERT_TRUE(m.ok()) << m.error().message;

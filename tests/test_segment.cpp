@@ -352,6 +352,28 @@ TEST(SegmentCreases, CubeSidesAreThePatches) {
   EXPECT_EQ(automatic_crease_angle(cube.hierarchy, cube.positions), kAutoCreaseAngle);
   EXPECT_EQ(automatic_crease_angle(sphere.hierarchy, sphere.positions), 0.0);
   EXPECT_EQ(automatic_crease_angle(*flat, shapes::cube().positions), 0.0);
+  // Too few crease base edges: a tetrahedron's 6. Enough, closed: an octahedron's 12.
+  const SrMesh tetra = testing::subdivide(shapes::tetrahedron(), 2, Predictor::kLazy);
+  EXPECT_EQ(automatic_crease_angle(tetra.hierarchy, tetra.positions), 0.0);
+  const SrMesh octa = testing::subdivide(shapes::octahedron(), 2, Predictor::kLazy);
+  EXPECT_EQ(automatic_crease_angle(octa.hierarchy, octa.positions), kAutoCreaseAngle);
+  // Sharp base edges that end: spikes pulled out of a sphere's base (each a star of crease base
+  // edges whose outer ends end there).
+  TriMesh base = shapes::sphere(1);
+  std::vector<uint32_t> tips;
+  for (uint32_t v = 0; v < base.positions.size() && tips.size() < 6; ++v) {
+    bool apart = true;
+    for (uint32_t t : tips) apart = apart && norm(base.positions[t] - base.positions[v]) > 1.0;
+    if (apart) tips.push_back(v);
+  }
+  for (uint32_t t : tips) base.positions[t] = 1.6 * base.positions[t];
+  const SrMesh spiky = testing::subdivide(base, 2, Predictor::kLazy);
+  std::vector<std::array<uint32_t, 2>> spiky_edges;
+  auto spiky_creases = crease_base_edges(spiky.hierarchy, spiky.positions, 45, &spiky_edges);
+  ASSERT_TRUE(spiky_creases.ok());
+  const auto spiky_count = std::count(spiky_creases->begin(), spiky_creases->end(), 1);
+  EXPECT_GE(spiky_count, 12);  // measured: 30, five around each of the 6 tips
+  EXPECT_EQ(automatic_crease_angle(spiky.hierarchy, spiky.positions), 0.0);
 }
 
 // ---- CLI ----
@@ -382,6 +404,12 @@ TEST(SegmentCli, CreasePatches) {
   EXPECT_EQ(
       testing::run_cli({"segment", in, "-o", out, "--creases", "30", "--clusters", "3"}).exit_code,
       2);
+  const auto automatic =
+      testing::run_cli({"segment", in, "-o", out, "--creases", "auto", "--json"});
+  ASSERT_EQ(automatic.exit_code, 0) << automatic.err;
+  EXPECT_EQ(nlohmann::json::parse(automatic.out)["patches"].size(), 6u);
+  for (const char* bad : {"180", "sharp"})
+    EXPECT_EQ(testing::run_cli({"segment", in, "-o", out, "--creases", bad}).exit_code, 2) << bad;
 }
 
 TEST(SegmentCli, WritesColouredMeshAndJson) {

@@ -1,5 +1,5 @@
 // srwave segment SR_MESH -o SEG.ply [--level c] [--clusters k] [--color patch|cluster|roughness]
-//                [--min-patch-faces N] [--face-interiors] [--creases DEG] [--json]
+//                [--min-patch-faces N] [--face-interiors] [--creases auto|off|DEG] [--json]
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "sr_input.h"
 #include "srwave/hierarchy.h"
 #include "srwave/mesh_io.h"
 #include "srwave/segment.h"
@@ -18,7 +19,7 @@ namespace {
 struct SegmentCliOptions {
   std::string input, output;
   SegmentOptions segment;
-  double creases = 0;  // > 0: patches between creases instead
+  std::string creases = "off";  // parse_crease_angle: patches between creases instead
   std::string color = "patch";
   bool json = false;
 };
@@ -81,8 +82,11 @@ int run_segment(const SegmentCliOptions& o) {
   std::vector<Vec3d> positions(h.total_vertex_count());
   for (uint32_t v = 0; v < positions.size(); ++v)
     positions[v] = mesh->positions[detected->input_vertex[v]];
+  auto angle = parse_crease_angle(o.creases);
+  if (!angle) return report_error(angle.error());
+  const double creases = *angle < 0 ? automatic_crease_angle(h, positions) : *angle;
   auto seg = [&] {
-    if (o.creases > 0) return segment_by_creases(h, positions, o.creases);
+    if (creases > 0) return segment_by_creases(h, positions, creases);
     std::vector<Vec3d> data = positions;
     analyze(h, build_stencils(h, Predictor::kButterfly), data);
     return segment(h, data, o.segment);
@@ -134,7 +138,7 @@ int run_segment(const SegmentCliOptions& o) {
     j["clusters"] = s.clusters;
     j["color"] = o.color;
     j["min_patch_faces"] = o.segment.min_patch_faces;
-    if (o.creases > 0) j["creases"] = o.creases;
+    if (creases > 0) j["creases"] = creases;
     j["face_interiors"] = o.segment.include_face_interiors;
     j["level_faces"] = s.face_patch.size();
     j["finest_faces"] = out.triangles.size();
@@ -191,9 +195,11 @@ void add_segment_command(CLI::App& app, CommandList& commands) {
       sub->add_flag("--face-interiors", options->segment.include_face_interiors,
                     "Also average the coefficients inside each coarse face into its three edges");
   sub->add_option("--creases", options->creases,
-                  "patches between creases instead: base edges whose finest edges bend by more "
-                  "than this many degrees bound them (level 0, one cluster)")
-      ->check(CLI::Range(0.0, 180.0))
+                  "DEG: patches between creases instead, base edges whose finest edges bend by "
+                  "more than DEG degrees bound them (level 0, one cluster); auto: as srwave "
+                  "encode decides (45 where the crease base edges form long chains, else off)")
+      ->capture_default_str()
+      ->check(crease_angle_validator())
       ->excludes(level)
       ->excludes(clusters)
       ->excludes(min_faces)

@@ -102,7 +102,9 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   o.border = *border;
   o.segment.clusters = a.clusters;
   o.segment.level = a.segment_level;
-  o.crease_angle_degrees = *creases;
+  // Remeshed with the automatic choice: the patches follow what the remeshing decided (its rule
+  // sees the input; the encoder's alone would judge the SR mesh).
+  o.crease_angle_degrees = *creases < 0 && out.sr.remeshed ? out.sr.crease_angle_degrees : *creases;
   o.quantization_bits = a.quantization_bits;
   o.base_position_bits = a.base_bits;
   o.base_normal_bits = a.base_normal_bits;

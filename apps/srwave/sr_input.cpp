@@ -117,6 +117,7 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
   in.hierarchy = std::move(remeshed->hierarchy);
   in.positions = std::move(remeshed->positions);
   in.remeshed = true;
+  in.crease_angle_degrees = remeshed->report.crease_angle_degrees;
   return in;
 }
 

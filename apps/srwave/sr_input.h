@@ -16,6 +16,7 @@ struct SrInput {
   SrHierarchy hierarchy;
   std::vector<Vec3d> positions;  // hierarchy order
   bool remeshed = false;
+  double crease_angle_degrees = 0;  // the remeshing's creases (after its automatic choice)
   double seconds_read = 0, seconds_detect = 0, seconds_remesh = 0;
 };
 

@@ -1,6 +1,6 @@
 // Creases of a triangle mesh (edges whose two faces bend by more than an angle) and the automatic
-// choice of the crease angle: piecewise smooth (CAD) surfaces have long crease chains that
-// rarely end or branch, scans and organic shapes many short sharp edges that do.
+// choice of the crease angle: the creases of piecewise smooth (CAD) surfaces run in chains that
+// end at corners or close, scans and organic shapes have many short sharp edges that just end.
 #pragma once
 
 #include <cstddef>
@@ -14,9 +14,13 @@ struct CreaseStatistics {
   size_t edges = 0;       // crease edges: interior, both faces with an area, normals apart
   size_t ends = 0;        // vertices on one crease edge
   size_t corners = 0;     // vertices on three or more
-  // Ends and corners per crease edge: about 0.01-0.11 on the CGAL CAD parts (fandisk 0.033),
-  // 0.3 and more on scans and organic shapes (lion-head 0.36, camel 0.49, armadillo 0.97).
-  double breaks() const { return edges ? double(ends + corners) / double(edges) : 0.0; }
+  // Crease ends per crease edge. At 45 degrees, on the CGAL samples: the CAD parts 0-0.029
+  // (fandisk 2 / 706, blade 4 / 137, couplingdown 2 / 988; anchor, cheese, rotor, knot2,
+  // pinion, cube, joint, oblong, part, handle, cross, star 0), the scans and organic shapes
+  // 0.167 and more (mannequin-devil 0.167, femur 0.170, bones 0.276, camel 0.378, lion-head
+  // 0.404, cow 0.435, elephant 0.580, armadillo 1.117; bunny00 has no crease). fandisk_large, a
+  // noisy fandisk, is 0.247.
+  double end_share() const { return edges ? double(ends) / double(edges) : 0.0; }
 };
 
 // The creases at `angle_degrees` (an edge whose faces' unit normals are more than that apart;
@@ -25,11 +29,11 @@ struct CreaseStatistics {
 CreaseStatistics crease_statistics(const TriMesh& mesh, double angle_degrees);
 
 // The automatic crease angle: kAutoCreaseAngle when the mesh looks piecewise smooth (at least
-// kMinAutoCreaseEdges crease edges at that angle, with at most kMaxAutoCreaseBreaks ends and
-// corners per crease edge), else 0 (no creases).
+// kMinAutoCreaseEdges crease edges at that angle, with at most kMaxAutoCreaseEnds crease ends per
+// crease edge), else 0 (no creases).
 inline constexpr double kAutoCreaseAngle = 45;
 inline constexpr size_t kMinAutoCreaseEdges = 12;
-inline constexpr double kMaxAutoCreaseBreaks = 0.2;
+inline constexpr double kMaxAutoCreaseEnds = 0.1;
 double automatic_crease_angle(const TriMesh& mesh);
 
 }  // namespace srwave

@@ -70,23 +70,30 @@ Status MeshEncoder::prepare_patches() {
   std::copy(base_.base_positions.begin(), base_.base_positions.end(), global_detail.begin());
   Stencils global = build_stencils(h, Predictor::kButterfly);
   analyze(h, global, global_detail, {.threads = o_.threads});
-  // Crease patches (level 0) ignore the roughness segmentation's options.
-  crease_angle_ =
-      o_.crease_angle_degrees < 0 ? automatic_crease_angle(h, target_) : o_.crease_angle_degrees;
-  const bool creases = crease_angle_ > 0;
-  SegmentOptions so = o_.segment;
-  if (so.level < 0) so.level = std::max(levels - 3, 0);
-  if (so.level >= levels && !creases)
-    return make_error(
-        ErrorCode::kInvalidArgument,
-        fmt::format("segmentation level {} needs more than {} levels", so.level, levels));
-  if (o_.min_patch_share > 0 && !creases)
-    so.min_patch_faces = std::max(so.min_patch_faces,
-                                  static_cast<size_t>(o_.min_patch_share * h.face_count[so.level]));
-  auto seg =
-      creases ? segment_by_creases(h, target_, crease_angle_) : segment(h, global_detail, so);
-  if (!seg) return seg.error();
-  segmentation_ = std::move(seg.value());
+  auto roughness = [&]() -> Result<Segmentation> {
+    SegmentOptions so = o_.segment;
+    if (so.level < 0) so.level = std::max(levels - 3, 0);
+    if (so.level >= levels)
+      return make_error(
+          ErrorCode::kInvalidArgument,
+          fmt::format("segmentation level {} needs more than {} levels", so.level, levels));
+    if (o_.min_patch_share > 0)
+      so.min_patch_faces = std::max(
+          so.min_patch_faces, static_cast<size_t>(o_.min_patch_share * h.face_count[so.level]));
+    return segment(h, global_detail, so);
+  };
+  // Crease patches (level 0) ignore the roughness segmentation's options. The automatic choice
+  // keeps the roughness segmentation where its creases bound no patch.
+  const bool automatic = o_.crease_angle_degrees < 0;
+  crease_angle_ = automatic ? automatic_crease_angle(h, target_) : o_.crease_angle_degrees;
+  std::optional<Result<Segmentation>> seg;
+  if (crease_angle_ > 0) {
+    seg = segment_by_creases(h, target_, crease_angle_);
+    if (*seg && automatic && (*seg)->patch_count() == 1) crease_angle_ = 0, seg.reset();
+  }
+  if (!seg) seg = roughness();
+  if (!*seg) return seg->error();
+  segmentation_ = std::move(seg->value());
   // One patch (one cluster, or small patches merged): the same said at level 0 codes one stream
   // instead of a global one for levels 1..c and the patch's, and spares a stream header, its
   // chunks and the split of the allocation (docs/codec.md, step 3).

@@ -42,8 +42,8 @@ CreaseStatistics crease_statistics(const TriMesh& mesh, double angle_degrees) {
 
 double automatic_crease_angle(const TriMesh& mesh) {
   const CreaseStatistics s = crease_statistics(mesh, kAutoCreaseAngle);
-  return s.edges >= kMinAutoCreaseEdges && s.breaks() <= kMaxAutoCreaseBreaks ? kAutoCreaseAngle
-                                                                              : 0.0;
+  return s.edges >= kMinAutoCreaseEdges && s.end_share() <= kMaxAutoCreaseEnds ? kAutoCreaseAngle
+                                                                               : 0.0;
 }
 
 }  // namespace srwave
