@@ -294,6 +294,13 @@ TEST(Creases, StatisticsAndTheAutomaticAngle) {
   EXPECT_EQ(s.corners, 8u);
   EXPECT_EQ(s.ends, 0u);
   EXPECT_EQ(s.mesh_edges, cube.triangles.size() * 3 / 2);
+  const auto edges = crease_edges(cube, 45);
+  ASSERT_EQ(edges.size(), s.edges);
+  for (const auto& [a, b] : edges) {
+    EXPECT_LT(a, b);
+    const Vec3d d = cube.positions[a] - cube.positions[b];  // along one axis: a cube edge
+    EXPECT_EQ((d.x != 0) + (d.y != 0) + (d.z != 0), 1);
+  }
   EXPECT_EQ(crease_statistics(cube, 95).edges, 0u);  // it bends by 90 degrees
   EXPECT_EQ(crease_statistics(cube, 0).edges, 0u);
   EXPECT_EQ(crease_statistics(cube, std::nan("")).edges, 0u);

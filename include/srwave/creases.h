@@ -3,7 +3,10 @@
 // end at corners or close, scans and organic shapes have many short sharp edges that just end.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "srwave/mesh.h"
 
@@ -23,9 +26,13 @@ struct CreaseStatistics {
   double end_share() const { return edges ? double(ends) / double(edges) : 0.0; }
 };
 
-// The creases at `angle_degrees` (an edge whose faces' unit normals are more than that apart;
-// faces of no area have no normal and make no crease). Zeros for a non-manifold mesh (an edge of
-// more than two faces or an inconsistent orientation) or an angle outside (0, 180).
+// The crease edges at `angle_degrees`: interior edges whose two faces' unit normals are more
+// than that apart (faces of no area have no normal and make no crease), each once (a < b), in
+// halfedge order. Empty for a non-manifold mesh (an edge of more than two faces or an
+// inconsistent orientation) or an angle outside (0, 180).
+std::vector<std::array<uint32_t, 2>> crease_edges(const TriMesh& mesh, double angle_degrees);
+
+// Their statistics (zeros in the same cases).
 CreaseStatistics crease_statistics(const TriMesh& mesh, double angle_degrees);
 
 // The automatic crease angle: kAutoCreaseAngle when the mesh looks piecewise smooth (at least

@@ -18,10 +18,10 @@
 #include <limits>
 #include <numbers>
 #include <span>
-#include <unordered_map>
 
 #include "maps.h"
 #include "remesh_internal.h"
+#include "srwave/creases.h"
 
 namespace srwave::remesh_detail {
 
@@ -64,21 +64,9 @@ class CreaseGraph {
   CreaseGraph(const TriMesh& input, double crease_angle_rad) {
     if (!(crease_angle_rad > 0)) return;
     neighbours_.resize(input.positions.size());
-    const double min_cos = std::cos(crease_angle_rad);
-    std::unordered_map<uint64_t, Vec3d> first_normal;  // edge -> normal of its first face
-    for (const Tri& t : input.triangles) {
-      const Vec3d n = normalized(cross(input.positions[t[1]] - input.positions[t[0]],
-                                       input.positions[t[2]] - input.positions[t[0]]));
-      // A face of no area has no normal: its edges are no creases (they would pin the face).
-      if (!(squared_norm(n) > 0)) continue;
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t a = t[k], b = t[(k + 1) % 3];
-        auto [it, inserted] = first_normal.emplace(key(a, b), n);
-        if (!inserted && dot(it->second, n) < min_cos) {
-          neighbours_[a].push_back(b);
-          neighbours_[b].push_back(a);
-        }
-      }
+    for (const auto& [a, b] : crease_edges(input, crease_angle_rad * 180 / std::numbers::pi)) {
+      neighbours_[a].push_back(b);
+      neighbours_[b].push_back(a);
     }
   }
   bool empty() const { return neighbours_.empty(); }
@@ -111,9 +99,6 @@ class CreaseGraph {
   }
 
  private:
-  static uint64_t key(uint32_t a, uint32_t b) {
-    return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
-  }
   std::vector<std::vector<uint32_t>> neighbours_;  // per input vertex: its crease neighbours
 };
 

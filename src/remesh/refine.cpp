@@ -159,7 +159,8 @@ Refined refine(const RefineInput& in) {
     return level_mapped ? input_point(in, param[v]) : in.input_index->closest(p).point;
   };
   // Vertices on creases (on crease base edges and their halves): placed at their parameter points,
-  // which the parameterisation keeps on the input's crease, and put back there after the repairs.
+  // which the parameterisation keeps on the input's crease, and pinned there (the feature
+  // capture's moves of them are undone at the end of the level).
   const bool creased = mapped && in.crease_edges && !in.crease_edges->empty();
   std::vector<uint8_t> on_crease(creased ? x.size() : 0, 0);
   std::unordered_set<uint64_t> base_creases;
