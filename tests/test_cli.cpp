@@ -56,6 +56,19 @@ TEST(Cli, InfoOnAnIrregularSample) {
   EXPECT_GT(j["bounding_box"]["diagonal"].get<double>(), 1.0);
   const auto text = run_cli({"info", sample_mesh("elephant.off")});
   EXPECT_NE(text.out.find("genus 3"), std::string::npos);
+  // Its sharp edges lie scattered (many ends): the automatic --creases takes none. Fandisk's form
+  // chains between corners: 45 degrees.
+  const auto& c = j["creases"];
+  EXPECT_EQ(c["angle_degrees"], 45.0);
+  EXPECT_GT(c["ends"].get<double>(), 0.1 * c["edges"].get<double>());
+  EXPECT_EQ(c["automatic_angle_degrees"], 0.0);
+  EXPECT_NE(text.out.find("--creases auto takes none"), std::string::npos) << text.out;
+  const auto fandisk = run_cli({"info", sample_mesh("fandisk.off"), "--json"});
+  ASSERT_EQ(fandisk.exit_code, 0) << fandisk.err;
+  const auto f = nlohmann::json::parse(fandisk.out)["creases"];
+  EXPECT_LE(f["ends"].get<double>(), 0.1 * f["edges"].get<double>());
+  EXPECT_GT(f["corners"].get<int>(), 0);
+  EXPECT_EQ(f["automatic_angle_degrees"], 45.0);
 }
 
 TEST(Cli, SubdivideAnalyzeSynthesizeRoundTrip) {

@@ -1,10 +1,12 @@
-// srwave info MESH [--json]: size, topology, bounding box, defects and subdivision connectivity.
+// srwave info MESH [--crease-angle DEG] [--json]: size, topology, bounding box, defects, creases
+// and subdivision connectivity.
 #include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
 
 #include "codec_cli.h"
 #include "commands.h"
+#include "srwave/creases.h"
 #include "srwave/file_util.h"
 #include "srwave/hierarchy.h"
 #include "srwave/mesh_io.h"
@@ -15,6 +17,7 @@ namespace {
 
 struct InfoOptions {
   std::string input;
+  double crease_angle = kAutoCreaseAngle;  // of the crease statistics
   bool json = false;
 };
 
@@ -26,6 +29,10 @@ int run_info(const InfoOptions& o) {
   const TopologyReport t = analyze_topology(m.triangles, static_cast<uint32_t>(m.positions.size()));
   const BoundingBox box = bounding_box(m.positions);
   const FaceDefects defects = find_face_defects(m);
+  // The creases the automatic --creases judges by (zeros on a non-manifold mesh).
+  const CreaseStatistics creases = crease_statistics(m, o.crease_angle);
+  const double automatic = automatic_crease_angle(
+      o.crease_angle == kAutoCreaseAngle ? creases : crease_statistics(m, kAutoCreaseAngle));
   // Subdivision connectivity is only defined on a clean manifold mesh.
   std::string sr_status;
   Result<DetectedHierarchy> detected = make_error(ErrorCode::kNotSemiRegular, "");
@@ -64,6 +71,11 @@ int run_info(const InfoOptions& o) {
                     {"duplicate_faces", defects.duplicate_faces},
                     {"zero_area_faces", defects.zero_area_faces},
                     {"unreferenced_vertices", defects.unreferenced_vertices}};
+    j["creases"] = {{"angle_degrees", o.crease_angle},
+                    {"edges", creases.edges},
+                    {"ends", creases.ends},
+                    {"corners", creases.corners},
+                    {"automatic_angle_degrees", automatic}};
     nlohmann::json sr;
     sr["detected"] = detected.ok();
     if (detected) {
@@ -99,6 +111,11 @@ int run_info(const InfoOptions& o) {
       "vertex(es)\n",
       defects.degenerate_faces, defects.duplicate_faces, defects.zero_area_faces,
       defects.unreferenced_vertices);
+  fmt::print(
+      "creases:     {} edge(s) bending by more than {:g} degrees, {} end(s), {} corner(s): "
+      "--creases auto takes {}\n",
+      creases.edges, o.crease_angle, creases.ends, creases.corners,
+      automatic > 0 ? fmt::format("{:g}", automatic) : std::string("none"));
   if (detected) {
     const SrHierarchy& h = detected->hierarchy;
     fmt::print("semi-regular: {} level(s) over a base mesh of {} vertices and {} faces{}\n",
@@ -120,6 +137,11 @@ void add_info_command(CLI::App& app, CommandList& commands) {
       "patches, streams and truncation points of a .srw file");
   sub->add_option("mesh", options->input, "Mesh file (OFF, OBJ, PLY, STL) or .srw file")
       ->required();
+  sub->add_option("--crease-angle", options->crease_angle,
+                  "the angle of the crease statistics, in degrees (the automatic --creases of "
+                  "remesh and encode judges them at 45)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 179.999));
   sub->add_flag("--json", options->json, "Print JSON");
   commands.push_back({sub, [options] { return run_info(*options); }});
 }

@@ -138,7 +138,18 @@ int run_segment(const SegmentCliOptions& o) {
     j["clusters"] = s.clusters;
     j["color"] = o.color;
     j["min_patch_faces"] = o.segment.min_patch_faces;
-    if (creases > 0) j["creases"] = creases;
+    if (creases > 0) {
+      // The figures the automatic choice judges by (include/srwave/segment.h).
+      std::vector<std::array<uint32_t, 2>> edges;
+      auto crease = crease_base_edges(h, positions, creases, &edges);
+      std::vector<uint32_t> degree(h.base_vertex_count(), 0);
+      size_t count = 0;
+      for (size_t e = 0; crease && e < edges.size(); ++e)
+        if ((*crease)[e]) ++count, ++degree[edges[e][0]], ++degree[edges[e][1]];
+      j["creases"] = creases;
+      j["crease_base_edges"] = count;
+      j["crease_ends"] = std::count(degree.begin(), degree.end(), 1u);
+    }
     j["face_interiors"] = o.segment.include_face_interiors;
     j["level_faces"] = s.face_patch.size();
     j["finest_faces"] = out.triangles.size();

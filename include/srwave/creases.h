@@ -17,7 +17,8 @@ struct CreaseStatistics {
   size_t edges = 0;       // crease edges: interior, both faces with an area, normals apart
   size_t ends = 0;        // vertices on one crease edge
   size_t corners = 0;     // vertices on three or more
-  // Crease ends per crease edge. At 45 degrees, on the CGAL samples: the CAD parts 0-0.029
+  // Crease ends per crease edge. At 45 degrees (`srwave info MESH --json`, "creases"), on the
+  // CGAL samples: the CAD parts 0-0.029
   // (fandisk 2 / 706, blade 4 / 137, couplingdown 2 / 988; anchor, cheese, rotor, knot2,
   // pinion, cube, joint, oblong, part, handle, cross, star 0), the scans and organic shapes
   // 0.167 and more (mannequin-devil 0.167, femur 0.170, bones 0.276, camel 0.378, lion-head
@@ -42,5 +43,7 @@ inline constexpr double kAutoCreaseAngle = 45;
 inline constexpr size_t kMinAutoCreaseEdges = 12;
 inline constexpr double kMaxAutoCreaseEnds = 0.1;
 double automatic_crease_angle(const TriMesh& mesh);
+// The same rule on statistics taken at kAutoCreaseAngle (`srwave info` reports both).
+double automatic_crease_angle(const CreaseStatistics& at_auto_angle);
 
 }  // namespace srwave

@@ -98,7 +98,9 @@ Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Ve
 // remeshing with creases leaves along a CAD part's creases end rarely; the few sharp base edges
 // of an organic SR mesh lie apart), else 0 (the roughness segmentation). Corners do not count
 // here: a base edge spans several input edges, so a box's creases are single base edges between
-// corners. Measured at 45 degrees (ends / crease base edges), the samples remeshed by default:
+// corners. Measured at 45 degrees (ends / crease base edges: `srwave encode MESH -o x.srw --bpv 16
+// --sr-output sr.ply`, then `srwave segment sr.ply -o seg.ply --creases 45 --json`,
+// "crease_ends" / "crease_base_edges"), the samples remeshed by default:
 // the CGAL CAD parts 0-0.21 (fandisk 2 / 92, blade 4 / 19, couplingdown 50 / 353, cheese 1 /
 // 1383, anchor, pinion, joint, cube-meshed 0), the organic ones 0.86 and more (camel as it is
 // 65 / 76, lion-head 16 / 14, elephant 33 / 20, camel remeshed 10 / 5) or none (armadillo,

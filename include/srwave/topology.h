@@ -3,6 +3,7 @@
 // and the face are arithmetic; only the twin needs storing.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -68,6 +69,18 @@ struct TopologyReport {
   long long genus = -1;  // sum over components, when manifold and oriented; else -1
 };
 TopologyReport analyze_topology(std::span<const Tri> triangles, uint32_t vertex_count);
+
+// One key per undirected edge (a, b), either order: for hash sets and maps of edges.
+inline uint64_t undirected_edge_key(uint32_t a, uint32_t b) {
+  return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
+}
+
+// Regions of faces connected across edges, where the edges in `cuts` (vertex pairs, either
+// order) separate them: the region of each face (0-based, in order of first face), and the count
+// in `count` if given. The patches between creases, the sides of a crease.
+std::vector<uint32_t> face_regions(const Connectivity& c,
+                                   std::span<const std::array<uint32_t, 2>> cuts,
+                                   size_t* count = nullptr);
 
 // Connected component of each face (0-based, in order of first face) and the count.
 std::vector<uint32_t> face_components(std::span<const Tri> triangles, uint32_t vertex_count,

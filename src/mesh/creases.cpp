@@ -62,7 +62,10 @@ CreaseStatistics crease_statistics(const TriMesh& mesh, double angle_degrees) {
 }
 
 double automatic_crease_angle(const TriMesh& mesh) {
-  const CreaseStatistics s = crease_statistics(mesh, kAutoCreaseAngle);
+  return automatic_crease_angle(crease_statistics(mesh, kAutoCreaseAngle));
+}
+
+double automatic_crease_angle(const CreaseStatistics& s) {
   return s.edges >= kMinAutoCreaseEdges && s.end_share() <= kMaxAutoCreaseEnds ? kAutoCreaseAngle
                                                                                : 0.0;
 }

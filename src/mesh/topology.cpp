@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <algorithm>
 #include <numeric>
+#include <unordered_set>
 
 namespace srwave {
 namespace {
@@ -154,6 +155,35 @@ Result<Connectivity> build_connectivity(std::span<const Tri> triangles, uint32_t
           fmt::format("{}: non-manifold vertex {} (its faces form several fans)", name, v));
   }
   return c;
+}
+
+std::vector<uint32_t> face_regions(const Connectivity& c,
+                                   std::span<const std::array<uint32_t, 2>> cuts, size_t* count) {
+  std::unordered_set<uint64_t> cut;
+  for (const auto& [a, b] : cuts) cut.insert(undirected_edge_key(a, b));
+  const uint32_t faces = static_cast<uint32_t>(c.triangles.size());
+  std::vector<uint32_t> region(faces, kNoIndex), stack;
+  uint32_t regions = 0;
+  for (uint32_t seed = 0; seed < faces; ++seed) {
+    if (region[seed] != kNoIndex) continue;
+    region[seed] = regions;
+    stack.assign(1, seed);
+    while (!stack.empty()) {
+      const uint32_t f = stack.back();
+      stack.pop_back();
+      for (uint32_t h = 3 * f; h < 3 * f + 3; ++h) {
+        const uint32_t twin = c.twin[h];
+        if (twin == kNoIndex || region[twin / 3] != kNoIndex ||
+            cut.count(undirected_edge_key(c.source(h), c.target(h))))
+          continue;
+        region[twin / 3] = regions;
+        stack.push_back(twin / 3);
+      }
+    }
+    ++regions;
+  }
+  if (count) *count = regions;
+  return region;
 }
 
 std::vector<uint32_t> face_components(std::span<const Tri> triangles, uint32_t vertex_count,

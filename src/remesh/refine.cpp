@@ -164,12 +164,9 @@ Refined refine(const RefineInput& in) {
   const bool creased = mapped && in.crease_edges && !in.crease_edges->empty();
   std::vector<uint8_t> on_crease(creased ? x.size() : 0, 0);
   std::unordered_set<uint64_t> base_creases;
-  auto edge_key = [](uint32_t a, uint32_t b) {
-    return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
-  };
   if (creased)
     for (const auto& e : *in.crease_edges) {
-      base_creases.insert(edge_key(e[0], e[1]));
+      base_creases.insert(undirected_edge_key(e[0], e[1]));
       on_crease[e[0]] = on_crease[e[1]] = 1;
     }
   // Vertices on creases never move in the repairs below (which move their neighbours instead):
@@ -179,7 +176,7 @@ Refined refine(const RefineInput& in) {
   // one (its newer end on a crease, the older one of that end's parents).
   auto crease_edge = [&](uint32_t a, uint32_t b) {
     const uint32_t newer = std::max(a, b), older = std::min(a, b);
-    if (newer < h.base_vertex_count()) return base_creases.count(edge_key(a, b)) > 0;
+    if (newer < h.base_vertex_count()) return base_creases.count(undirected_edge_key(a, b)) > 0;
     if (!on_crease[newer]) return false;
     const auto& [p, q] = h.parent(newer);
     return p == older || q == older;

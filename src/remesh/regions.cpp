@@ -5,10 +5,9 @@
 
 #include <cmath>
 #include <iterator>
-#include <unordered_map>
-#include <unordered_set>
 
 #include "remesh_internal.h"
+#include "srwave/topology.h"
 
 namespace srwave::remesh_detail {
 
@@ -42,35 +41,10 @@ Regions assign_regions(const TriMesh& input, const TriMesh& base, const SurfaceI
 
 std::vector<uint32_t> crease_sides(const TriMesh& base,
                                    const std::vector<std::array<uint32_t, 2>>& crease_edges) {
-  const size_t faces = base.triangles.size();
-  std::unordered_set<uint64_t> crease;
-  auto key = [](uint32_t a, uint32_t b) {
-    return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
-  };
-  for (const auto& e : crease_edges) crease.insert(key(e[0], e[1]));
-  std::unordered_map<uint64_t, std::vector<uint32_t>> edge_faces;
-  for (uint32_t f = 0; f < faces; ++f)
-    for (int k = 0; k < 3; ++k)
-      edge_faces[key(base.triangles[f][k], base.triangles[f][(k + 1) % 3])].push_back(f);
-  std::vector<uint32_t> side(faces, kNoIndex), stack;
-  uint32_t sides = 0;
-  for (uint32_t seed = 0; seed < faces; ++seed) {
-    if (side[seed] != kNoIndex) continue;
-    side[seed] = sides;
-    stack.assign(1, seed);
-    while (!stack.empty()) {
-      const uint32_t f = stack.back();
-      stack.pop_back();
-      for (int k = 0; k < 3; ++k) {
-        const uint64_t e = key(base.triangles[f][k], base.triangles[f][(k + 1) % 3]);
-        if (crease.count(e)) continue;
-        for (uint32_t g : edge_faces[e])
-          if (side[g] == kNoIndex) side[g] = sides, stack.push_back(g);
-      }
-    }
-    ++sides;
-  }
-  return side;
+  auto c = build_connectivity(base.triangles, static_cast<uint32_t>(base.positions.size()));
+  // A base complex is manifold; were it not, one side (no restriction) is the safe answer.
+  if (!c) return std::vector<uint32_t>(base.triangles.size(), 0);
+  return face_regions(*c, crease_edges);
 }
 
 struct PiercingIndex::Impl {

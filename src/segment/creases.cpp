@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <unordered_map>
 
 #include "srwave/segment.h"
 #include "srwave/topology.h"
@@ -17,10 +16,6 @@
 namespace srwave {
 
 namespace {
-
-uint64_t edge_key(uint32_t a, uint32_t b) {
-  return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a);
-}
 
 // The vertices of face f of `level`, from its base ancestor down through the child order
 // (include/srwave/hierarchy.h), without building the level's triangles.
@@ -122,37 +117,17 @@ Result<Segmentation> segment_by_creases(const SrHierarchy& h, std::span<const Ve
   auto found = crease_base_edges(h, positions, crease_angle_degrees, &edges);
   if (!found) return found.error();
   const std::vector<uint8_t>& crease = *found;
-  std::unordered_map<uint64_t, uint8_t> is_crease;
+  std::vector<std::array<uint32_t, 2>> cuts;
   for (size_t e = 0; e < edges.size(); ++e)
-    is_crease[edge_key(edges[e][0], edges[e][1])] = crease[e];
+    if (crease[e]) cuts.push_back(edges[e]);
+  auto base = build_connectivity(h.base_triangles, h.base_vertex_count(), "base mesh");
+  if (!base) return base.error();
   // Patches: base faces connected across edges that are no crease, numbered in face order.
-  const std::vector<Tri>& faces = h.base_triangles;
-  std::unordered_map<uint64_t, std::vector<uint32_t>> edge_faces;
-  for (uint32_t f = 0; f < faces.size(); ++f)
-    for (int k = 0; k < 3; ++k)
-      edge_faces[edge_key(faces[f][k], faces[f][(k + 1) % 3])].push_back(f);
   Segmentation s;
   s.level = 0;
   s.clusters = 1;
-  s.face_patch.assign(faces.size(), UINT32_MAX);
-  uint32_t patches = 0;
-  std::vector<uint32_t> stack;
-  for (uint32_t seed = 0; seed < faces.size(); ++seed) {
-    if (s.face_patch[seed] != UINT32_MAX) continue;
-    s.face_patch[seed] = patches;
-    stack.assign(1, seed);
-    while (!stack.empty()) {
-      const uint32_t f = stack.back();
-      stack.pop_back();
-      for (int k = 0; k < 3; ++k) {
-        const uint64_t key = edge_key(faces[f][k], faces[f][(k + 1) % 3]);
-        if (is_crease[key]) continue;
-        for (uint32_t g : edge_faces[key])
-          if (s.face_patch[g] == UINT32_MAX) s.face_patch[g] = patches, stack.push_back(g);
-      }
-    }
-    ++patches;
-  }
+  size_t patches = 0;
+  s.face_patch = face_regions(*base, cuts, &patches);
   s.patch_cluster.assign(patches, 0);
   s.cluster_centres.assign(1, 0.0);
   s.patch_roughness.assign(patches, 0.0);
