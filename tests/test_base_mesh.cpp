@@ -120,6 +120,75 @@ TEST(BaseMesh, CoincidentVerticesAreMatchedByTheirFaces) {
   }
 }
 
+// A triangle soup (every face its own part, like a model made of panels): every vertex shares
+// its position with the vertices of the neighbouring faces, so no vertex is matched by its
+// position alone. A face's corner positions name it.
+TEST(BaseMesh, PartsOfTiedVerticesAreMatchedByTheirFacesPositions) {
+  const TriMesh solid = shapes::octahedron();
+  TriMesh soup;
+  for (const Tri& t : solid.triangles) {
+    const auto n = static_cast<uint32_t>(soup.positions.size());
+    for (uint32_t c : t) soup.positions.push_back(solid.positions[c]);
+    soup.triangles.push_back({n, n + 1, n + 2});
+  }
+  SrMesh m = testing::subdivide(soup, 2, Predictor::kButterfly);
+  for (int normal_bits : {0, 3}) {
+    auto e = encode_base_mesh(m.hierarchy, m.positions, 12, normal_bits);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    std::vector<bool> seen(m.positions.size(), false);
+    for (uint32_t v = 0; v < e->source_vertex.size(); ++v) {
+      const uint32_t source = e->source_vertex[v];
+      ASSERT_FALSE(seen[source]) << v;
+      seen[source] = true;
+    }
+    // Each decoded base face is its input face: the same corners, so the same positions.
+    const SrHierarchy& d = e->hierarchy;
+    for (const Tri& t : d.base_triangles) {
+      const uint32_t part = e->source_vertex[t[0]] / 3;
+      for (uint32_t c : t) {
+        EXPECT_EQ(e->source_vertex[c] / 3, part);
+        EXPECT_LT(norm(m.positions[e->source_vertex[c]] - e->base_positions[c]), 1e-3);
+      }
+    }
+  }
+  testing::add_noise(m.positions, 0.01, 7);
+  EncodeOptions o;
+  o.max_bytes = 2000;
+  auto e = encode_mesh(m.hierarchy, m.positions, o);
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  auto d = decode_mesh(std::span(reinterpret_cast<const uint8_t*>(e->file.data()), e->file.size()));
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_EQ(d->positions, e->reconstruction);
+}
+
+// Far from the origin a fine grid's step is below float32's resolution, in which Draco decodes
+// (CGAL's fold.off: coordinates near 43, a 0.4 extent, 16 bits): the vertices still match.
+TEST(BaseMesh, FineGridsFarFromTheOriginMatch) {
+  SrMesh m = bumpy_base();
+  for (Vec3d& p : m.positions) p = 0.01 * p + Vec3d{1000, -2000, 500};
+  const uint32_t v = m.hierarchy.base_vertex_count();
+  for (int bits : {12, 16, 20}) {
+    auto e = encode_base_mesh(m.hierarchy, m.positions, bits, 0);
+    ASSERT_TRUE(e.ok()) << bits << ": " << e.error().message;
+    EXPECT_EQ(e->position_bits, bits);
+    std::vector<bool> seen(v, false);
+    for (uint32_t i = 0; i < v; ++i) {
+      ASSERT_LT(e->source_vertex[i], v);
+      EXPECT_FALSE(seen[e->source_vertex[i]]);
+      seen[e->source_vertex[i]] = true;
+      EXPECT_LT(norm(m.positions[e->source_vertex[i]] - e->base_positions[i]),
+                2e-4);  // float32 at 2000
+    }
+  }
+  EncodeOptions o;
+  o.max_bytes = 4000;
+  auto e = encode_mesh(m.hierarchy, m.positions, o);
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  auto d = decode_mesh(std::span(reinterpret_cast<const uint8_t*>(e->file.data()), e->file.size()));
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_EQ(d->positions, e->reconstruction);
+}
+
 TEST(BaseMesh, EveryCutOrDamagedRefinementIsAnError) {
   const SrMesh m = bumpy_base();
   const uint32_t v = m.hierarchy.base_vertex_count();

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numeric>
+#include <tuple>
 #include <unordered_map>
 
 #include "codec/arithmetic_coder.h"
@@ -20,8 +22,25 @@ struct FaceMatch {
   uint8_t rotation;  // decoded corner k is corner (k + rotation) % 3 of the encoder's face
 };
 
+// For every point, the first point at its position.
+std::vector<uint32_t> first_at_position(std::span<const Vec3d> points) {
+  std::vector<uint32_t> order(points.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto less = [&](uint32_t a, uint32_t b) {
+    const Vec3d &p = points[a], &q = points[b];
+    return std::tie(p.x, p.y, p.z, a) < std::tie(q.x, q.y, q.z, b);
+  };
+  std::sort(order.begin(), order.end(), less);
+  std::vector<uint32_t> first(points.size());
+  for (size_t i = 0; i < order.size(); ++i)
+    first[order[i]] =
+        i > 0 && points[order[i]] == points[order[i - 1]] ? first[order[i - 1]] : order[i];
+  return first;
+}
+
 // Nearest encoder base vertex of every decoded vertex, through a hash grid of cell `cell`.
 // Where several encoder vertices share the nearest position, the faces decide: a decoded face
+// whose corners' positions are those of a single encoder face (in order) is that face, and one
 // whose two other corners are matched names the third. Fails when two decoded vertices pick the
 // same one, one finds none within `cell`, or the faces leave a tie.
 Result<std::vector<uint32_t>> match_vertices(std::span<const Vec3d> original,
@@ -38,6 +57,8 @@ Result<std::vector<uint32_t>> match_vertices(std::span<const Vec3d> original,
   std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
   for (uint32_t i = 0; i < original.size(); ++i) grid[key_of(original[i], 0, 0, 0)].push_back(i);
   std::vector<uint32_t> match(decoded.size(), UINT32_MAX);
+  // The nearest input position of every decoded vertex, as the first input vertex there.
+  std::vector<uint32_t> nearest(decoded.size(), UINT32_MAX);
   std::vector<bool> taken(original.size(), false);
   // Decoded vertices whose nearest input vertex shares its position with others: the faces
   // decide among them below.
@@ -55,12 +76,14 @@ Result<std::vector<uint32_t>> match_vertices(std::span<const Vec3d> original,
             if (d > best) continue;
             if (match[i] != UINT32_MAX && original[o] == original[match[i]]) {
               ++copies;  // another input vertex at the nearest position
+              match[i] = std::min(match[i], o);
             } else {
               best = d, match[i] = o, copies = 1;
             }
           }
         }
     if (match[i] == UINT32_MAX) return ambiguous;
+    nearest[i] = match[i];
     if (copies > 1) {
       tied.push_back(i);
       match[i] = UINT32_MAX;
@@ -70,25 +93,57 @@ Result<std::vector<uint32_t>> match_vertices(std::span<const Vec3d> original,
     taken[match[i]] = true;
   }
   if (tied.empty()) return match;
+  // Input faces by their corners' positions (the first input vertex at each), in each of their
+  // three rotations; UINT32_MAX where two faces share them.
+  const std::vector<uint32_t> first_at = first_at_position(original);
+  auto position_key = [](uint32_t a, uint32_t b, uint32_t c) { return std::array{a, b, c}; };
+  std::map<std::array<uint32_t, 3>, uint32_t> by_positions;  // -> 3 * face + rotation
+  for (uint32_t f = 0; f < original_faces.size(); ++f) {
+    const Tri& t = original_faces[f];
+    std::array<uint32_t, 3> at{};
+    for (int k = 0; k < 3; ++k) at[k] = first_at[t[k]];
+    for (uint32_t r = 0; r < 3; ++r) {
+      auto [it, fresh] =
+          by_positions.emplace(position_key(at[r], at[(r + 1) % 3], at[(r + 2) % 3]), 3 * f + r);
+      if (!fresh) it->second = UINT32_MAX;
+    }
+  }
   // An input face (a, b, c) is the only one with the directed edge a -> b: a decoded face with
   // two matched corners names its third among the tied input vertices.
   std::unordered_map<uint64_t, uint32_t> third;
   for (const Tri& t : original_faces)
     for (int k = 0; k < 3; ++k) third[uint64_t{t[k]} << 32 | t[(k + 1) % 3]] = t[(k + 2) % 3];
+  auto assign = [&](uint32_t d, uint32_t o) {
+    if (match[d] == o) return true;
+    if (match[d] != UINT32_MAX || taken[o] ||
+        !(squared_norm(original[o] - decoded[d]) <= cell * cell))
+      return false;
+    match[d] = o;
+    taken[o] = true;
+    return true;
+  };
   for (bool progress = true; progress;) {
     progress = false;
-    for (const Tri& t : decoded_faces)
+    for (const Tri& t : decoded_faces) {
+      if (match[t[0]] != UINT32_MAX && match[t[1]] != UINT32_MAX && match[t[2]] != UINT32_MAX)
+        continue;
+      auto it = by_positions.find(position_key(nearest[t[0]], nearest[t[1]], nearest[t[2]]));
+      if (it != by_positions.end() && it->second != UINT32_MAX) {
+        const Tri& o = original_faces[it->second / 3];
+        const uint32_t r = it->second % 3;
+        for (uint32_t k = 0; k < 3; ++k)
+          if (!assign(t[k], o[(r + k) % 3])) return ambiguous;
+        progress = true;
+        continue;
+      }
       for (int k = 0; k < 3; ++k) {
         const uint32_t a = match[t[k]], b = match[t[(k + 1) % 3]], c = t[(k + 2) % 3];
         if (a == UINT32_MAX || b == UINT32_MAX || match[c] != UINT32_MAX) continue;
-        auto it = third.find(uint64_t{a} << 32 | b);
-        if (it == third.end() || taken[it->second] ||
-            !(squared_norm(original[it->second] - decoded[c]) <= cell * cell))
-          return ambiguous;
-        match[c] = it->second;
-        taken[it->second] = true;
+        auto named = third.find(uint64_t{a} << 32 | b);
+        if (named == third.end() || !assign(c, named->second)) return ambiguous;
         progress = true;
       }
+    }
   }
   for (uint32_t i : tied)
     if (match[i] == UINT32_MAX) return ambiguous;  // a part with only tied vertices
@@ -261,11 +316,9 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
       last = make_error(ErrorCode::kUnsupported, "Draco changed the base mesh's size");
       continue;
     }
-    // Draco's grid step is range / (2^bits - 1); a decoded vertex is within half a step of its
-    // original on each axis, so within one step in space.
     const double step = grid.step(bits);
     auto vertex_match = match_vertices(base.positions, base.triangles, decoded->positions,
-                                       decoded->triangles, step);
+                                       decoded->triangles, grid.match_radius(bits));
     if (!vertex_match) {
       last = vertex_match.error();
       continue;
