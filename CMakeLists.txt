@@ -55,9 +55,11 @@ add_library(srwave_mesh
   src/mesh/topology.cpp
   src/mesh/creases.cpp
   src/mesh/checksum.cpp
-  src/mesh/shapes.cpp)
+  src/mesh/shapes.cpp
+  src/mesh/triangulate.cpp)
 target_include_directories(srwave_mesh PUBLIC include PRIVATE src)
-target_link_libraries(srwave_mesh PUBLIC fmt::fmt)
+# CGAL only for triangulating polygon faces on load (ReadOptions::triangulate_polygons).
+target_link_libraries(srwave_mesh PUBLIC fmt::fmt PRIVATE CGAL::CGAL)
 
 # Quality metrics (surface distance, MSDM2): only meshes below them.
 add_library(srwave_metrics

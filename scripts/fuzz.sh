@@ -22,6 +22,9 @@ cp tests/data/golden/*.srwc "$corpus/coefficients/"
 samples=build-fuzz/data-cache/data/meshes
 { printf '\x00'; cat "$samples/cube.off"; } >"$corpus/mesh/cube"
 { printf '\x02'; cat "$samples/colored_tetra.ply"; } >"$corpus/mesh/tetra"
+# Polygons, triangulated (bit 2 of the first byte): an OFF of quads, an OFF of 9-gons.
+{ printf '\x04'; cat "$samples/cube_quad.off"; } >"$corpus/mesh/cube_quad"
+{ printf '\x04'; cat "$samples/mpi.off"; } >"$corpus/mesh/mpi"
 # An SR mesh in hierarchy order (srwave subdivide cube.off --levels 2 --scheme midpoint).
 { printf '\x01'; cat fuzz/seeds/cube_sr2.obj; } >"$corpus/mesh/cube_sr2"
 build-fuzz/fuzz/fuzz_mesh_io -max_total_time="$seconds" -max_len=65536 "$corpus/mesh"

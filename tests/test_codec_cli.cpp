@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -219,6 +220,26 @@ TEST(CodecCli, IrregularInputIsRemeshedFirst) {
   // 16 bits per input vertex.
   EXPECT_LE(j["bytes"].get<double>(), 16.0 * j["input"]["vertices"].get<double>() / 8);
   EXPECT_EQ(j["base_vertices"], 100);
+}
+
+// A mesh of polygons (CGAL's double torus of quads): refused with a hint, encoded and decoded
+// with --triangulate.
+TEST(CodecCli, PolygonInputWithTriangulate) {
+  const std::string dir = testing::temp_dir(), mesh = sample_mesh("double-torus-example.off");
+  const auto refused = run_cli({"encode", mesh, "-o", dir + "/t.srw"});
+  testing::expect_bad_data(refused, mesh, "polygon faces");
+  EXPECT_NE(refused.err.find("--triangulate"), std::string::npos) << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/t.srw"));
+  auto enc = run_cli({"encode", mesh, "--triangulate", "-o", dir + "/t.srw", "--json"});
+  ASSERT_EQ(enc.exit_code, 0) << enc.err;
+  const auto j = nlohmann::json::parse(enc.out);
+  EXPECT_TRUE(j["input"]["remeshed"].get<bool>());
+  EXPECT_EQ(j["input"]["vertices"], 231);
+  const auto dec = run_cli({"decode", dir + "/t.srw", "-o", dir + "/t.ply"});
+  EXPECT_EQ(dec.exit_code, 0) << dec.err;
+  const auto info = run_cli({"info", mesh, "--triangulate", "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_EQ(nlohmann::json::parse(info.out)["faces"], 466);
 }
 
 // --creases: the remeshing keeps fandisk's creases on base edges and the encoder cuts the patches

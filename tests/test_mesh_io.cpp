@@ -801,6 +801,18 @@ TEST(MeshIoBad, MutatedFilesNeverCrash) {
       expect_sane(read_mesh(path), path);
     }
   }
+  // Polygons with the triangulation on (CGAL then sees whatever the mutations leave).
+  const std::string quads =
+      "OFF\n8 6 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n"
+      "4 0 3 2 1\n4 4 5 6 7\n4 0 1 5 4\n4 1 2 6 5\n4 2 3 7 6\n4 3 0 4 7\n";
+  const std::string path = dir + "/mut.off";
+  for (int trial = 0; trial < 500; ++trial) {
+    std::string bytes = quads;
+    for (int e = 1 + static_cast<int>(rng() % 3); e > 0 && !bytes.empty(); --e)
+      bytes[rng() % bytes.size()] = interesting[rng() % sizeof(interesting)];
+    write_bytes(path, bytes);
+    expect_sane(read_mesh(path, {.triangulate_polygons = true}), path);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

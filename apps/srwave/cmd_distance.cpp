@@ -14,6 +14,7 @@ namespace {
 
 struct DistanceArgs {
   std::string ref, test, map;
+  ReadOptions read;
   size_t samples = 0;
   uint64_t seed = 1;
   int threads = 0;
@@ -41,9 +42,9 @@ bool boxes_overlap(const TriMesh& a, const TriMesh& b) {
 }
 
 int run_distance(const DistanceArgs& args) {
-  auto ref = read_mesh(args.ref);
+  auto ref = read_mesh(args.ref, args.read);
   if (!ref) return report_error(ref.error());
-  auto test = read_mesh(args.test);
+  auto test = read_mesh(args.test, args.read);
   if (!test) return report_error(test.error());
   if (!boxes_overlap(*ref, *test))
     std::fprintf(stderr,
@@ -135,6 +136,7 @@ void add_distance_command(CLI::App& app, CommandList& commands) {
                   "worker threads, 0 = all cores (the result does not depend on it)")
       ->default_val(0)
       ->check(CLI::NonNegativeNumber);
+  add_triangulate_flag(sub, args->read);
   sub->add_flag("--json", args->json, "print the report as JSON");
   sub->add_option("--map", args->map,
                   "write TEST with per-vertex colours for its distance to REF, blue (0) to red "

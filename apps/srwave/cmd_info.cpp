@@ -18,12 +18,13 @@ namespace {
 struct InfoOptions {
   std::string input;
   double crease_angle = kAutoCreaseAngle;  // of the crease statistics
+  ReadOptions read;
   bool json = false;
 };
 
 int run_info(const InfoOptions& o) {
   if (file_extension(o.input) == "srw") return run_srw_info(o.input, o.json);
-  auto mesh = read_mesh(o.input);
+  auto mesh = read_mesh(o.input, o.read);
   if (!mesh) return report_error(mesh.error());
   const TriMesh& m = *mesh;
   const TopologyReport t = analyze_topology(m.triangles, static_cast<uint32_t>(m.positions.size()));
@@ -142,6 +143,7 @@ void add_info_command(CLI::App& app, CommandList& commands) {
                   "remesh and encode judges them at 45)")
       ->capture_default_str()
       ->check(CLI::Range(0.001, 179.999));
+  add_triangulate_flag(sub, options->read);
   sub->add_flag("--json", options->json, "Print JSON");
   commands.push_back({sub, [options] { return run_info(*options); }});
 }

@@ -13,14 +13,15 @@ namespace {
 
 struct MsdmArgs {
   std::string ref, test, map;
+  ReadOptions read;
   int threads = 0;
   bool json = false;
 };
 
 int run_msdm(const MsdmArgs& args) {
-  auto ref = read_mesh(args.ref);
+  auto ref = read_mesh(args.ref, args.read);
   if (!ref) return report_error(ref.error());
-  auto test = read_mesh(args.test);
+  auto test = read_mesh(args.test, args.read);
   if (!test) return report_error(test.error());
   MsdmOptions options;
   options.threads = args.threads;
@@ -66,6 +67,7 @@ void add_msdm_command(CLI::App& app, CommandList& commands) {
   sub->add_option("--threads", args->threads, "worker threads, 0 = all cores")
       ->default_val(0)
       ->check(CLI::NonNegativeNumber);
+  add_triangulate_flag(sub, args->read);
   sub->add_flag("--json", args->json, "print the report as JSON");
   sub->add_option(
       "--map", args->map,

@@ -18,6 +18,7 @@ namespace {
 
 struct RemeshArgs {
   std::string input, output;
+  ReadOptions read;
   int levels = 0;
   uint32_t base_vertices = 0;
   size_t samples = 0;
@@ -138,7 +139,7 @@ void print_text(const RemeshArgs& args, const RemeshReport& r) {
 }
 
 int run_remesh(const RemeshArgs& args) {
-  auto mesh = read_mesh(args.input);
+  auto mesh = read_mesh(args.input, args.read);
   if (!mesh) return report_error(mesh.error());
   const TopologyReport t =
       analyze_topology(mesh->triangles, static_cast<uint32_t>(mesh->positions.size()));
@@ -225,6 +226,7 @@ void add_remesh_command(CLI::App& app, CommandList& commands) {
                 "capture of input vertices the SR surface misses)");
   sub->add_flag("--no-evaluate", args->no_evaluate,
                 "skip the error, normal-share and face checks (faster)");
+  add_triangulate_flag(sub, args->read);
   sub->add_flag("--json", args->json, "print the report as JSON");
   commands.push_back({sub, [args] { return run_remesh(*args); }});
 }

@@ -13,12 +13,13 @@ struct SubdivideOptions {
   std::string input, output;
   int levels = 1;
   std::string scheme = "butterfly";
+  ReadOptions read;
 };
 
 int run_subdivide(const SubdivideOptions& o) {
   auto scheme = parse_predictor(o.scheme);
   if (!scheme) return report_error(scheme.error());
-  auto base = read_mesh(o.input);
+  auto base = read_mesh(o.input, o.read);
   if (!base) return report_error(base.error());
   auto h = build_hierarchy(base->triangles, static_cast<uint32_t>(base->positions.size()), o.levels,
                            o.input);
@@ -50,6 +51,7 @@ void add_subdivide_command(CLI::App& app, CommandList& commands) {
   sub->add_option("--scheme", options->scheme, "Position of the new vertices")
       ->check(CLI::IsMember({"midpoint", "butterfly"}))
       ->capture_default_str();
+  add_triangulate_flag(sub, options->read);
   commands.push_back({sub, [options] { return run_subdivide(*options); }});
 }
 

@@ -1,5 +1,6 @@
 // Helpers shared by the codec commands (codec_cli.h).
 #include "codec_cli.h"
+#include "commands.h"
 
 #include <fmt/format.h>
 
@@ -76,6 +77,7 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
                   "never (SR input only)")
       ->capture_default_str();
+  add_triangulate_flag(sub, a->read);
   sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
@@ -95,7 +97,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   remesh.crease_angle_degrees = *creases;
   remesh.evaluate = false;
   remesh.threads = a.threads;
-  auto in = load_sr_input(a.input, remesh, *policy);
+  auto in = load_sr_input(a.input, remesh, *policy, a.read);
   if (!in) return in.error();
   CodecInput out{std::move(in.value()), {}};
   EncodeOptions& o = out.encode;

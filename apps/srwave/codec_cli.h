@@ -25,6 +25,7 @@ struct CodecArgs {
   uint32_t base_vertices = 0;
   double base_max_error = 0;     // percent of the diagonal; 0: no bound
   std::string creases = "auto";  // parse_crease_angle
+  ReadOptions read;
 };
 // Registers IN and the options of CodecArgs on `sub`.
 void add_codec_options(CLI::App* sub, CodecArgs* a);

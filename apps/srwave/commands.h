@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "srwave/mesh_io.h"
 #include "srwave/result.h"
 
 namespace srwave::cli {
@@ -21,6 +22,12 @@ struct Command {
   std::function<int()> run;
 };
 using CommandList = std::vector<Command>;
+
+// --triangulate on a command that reads input meshes (ReadOptions::triangulate_polygons).
+inline void add_triangulate_flag(CLI::App* sub, ReadOptions& options) {
+  sub->add_flag("--triangulate", options.triangulate_polygons,
+                "split the input's polygon faces into triangles (else they are an error)");
+}
 
 // Prints "srwave: <message>" on one line to stderr and returns the exit status for the error.
 int report_error(const Error& error);

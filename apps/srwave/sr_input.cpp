@@ -67,14 +67,15 @@ CLI::Validator crease_angle_validator() {
       "auto|off|DEG");
 }
 
-Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, RemeshPolicy policy) {
+Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, RemeshPolicy policy,
+                              const ReadOptions& read) {
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
   SrInput in;
   auto t = Clock::now();
-  auto mesh = read_mesh(path);
+  auto mesh = read_mesh(path, read);
   if (!mesh) return mesh.error();
   in.original = std::move(mesh.value());
   in.seconds_read = since(t);

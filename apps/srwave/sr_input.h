@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "srwave/hierarchy.h"
+#include "srwave/mesh_io.h"
 #include "srwave/remesh.h"
 
 namespace srwave::cli {
@@ -49,6 +50,7 @@ CLI::Validator crease_angle_validator();
 // Reads `path`; SR meshes are used as they are, others remeshed with `options` (base size
 // codec_base_vertices when 0; a progress bar on a terminal), as `policy` says.
 Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options,
-                              RemeshPolicy policy = RemeshPolicy::kAuto);
+                              RemeshPolicy policy = RemeshPolicy::kAuto,
+                              const ReadOptions& read = {});
 
 }  // namespace srwave::cli

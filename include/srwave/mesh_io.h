@@ -1,7 +1,8 @@
 // Reading OFF, OBJ, PLY (ASCII and binary) and STL; writing PLY (binary or ASCII) and OBJ.
 // Loading validates what every later stage relies on: indices in range, finite coordinates,
-// triangles only. Degenerate and duplicate faces are counted (see find_face_defects) rather
-// than rejected, since they are common in real files; topology checks come with topology.h.
+// triangles only (polygons are refused, or triangulated when asked). Degenerate and duplicate faces
+// are counted (see find_face_defects) rather than rejected, since they are common in real files;
+// topology checks come with topology.h.
 #pragma once
 
 #include <string>
@@ -11,8 +12,17 @@
 
 namespace srwave {
 
+struct ReadOptions {
+  // Polygon faces (OFF, OBJ, PLY) split into triangles, appended after the file's triangles:
+  // a 2D constrained Delaunay triangulation in the polygon's best-fit plane, or CGAL's
+  // minimal-area hole filling for a polygon far from planar. Off: a polygon face is an error.
+  bool triangulate_polygons = false;
+};
+// Polygons of more corners are refused even with triangulate_polygons (the fallback is cubic).
+inline constexpr uint32_t kMaxPolygonCorners = 4096;
+
 // Reads a mesh, choosing the format by extension (.off .obj .ply .stl, any case).
-Result<TriMesh> read_mesh(const std::string& path);
+Result<TriMesh> read_mesh(const std::string& path, const ReadOptions& options = {});
 
 enum class PlyEncoding { kBinary, kAscii };
 

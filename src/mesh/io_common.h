@@ -120,13 +120,25 @@ class TextCursor {
   bool comments_;
 };
 
-// Polygon faces are counted over the whole file so the message can say how many there are.
+// Polygon faces are counted over the whole file so the message can say how many there are;
+// with ReadOptions::triangulate_polygons their corners are kept for finish() to triangulate.
 struct PolygonStats {
   size_t count = 0;
   size_t first_face = 0;
   uint64_t first_size = 0;
+  bool keep = false;
+  std::vector<uint32_t> corners;  // kept polygons' corners, one polygon after another
+  std::vector<uint32_t> sizes;    // per kept polygon
+  std::vector<size_t> faces;      // per kept polygon: its face index in the file
+
+  explicit PolygonStats(const ReadOptions& options = {}) : keep(options.triangulate_polygons) {}
+  // A polygon of `size` corners; a reader that keeps them pushes the corners first.
   void add(size_t face, uint64_t size) {
     if (count++ == 0) first_face = face, first_size = size;
+    if (keep) {
+      sizes.push_back(static_cast<uint32_t>(size));
+      faces.push_back(face);
+    }
   }
 };
 
@@ -134,7 +146,7 @@ inline Error polygon_error(const std::string& path, const PolygonStats& polys) {
   return fail(
       path, ErrorCode::kInvalidMesh,
       fmt::format("{} polygon face{} (first: face {} with {} vertices); srwave needs "
-                  "triangles: triangulate the mesh first",
+                  "triangles: triangulate the mesh first (srwave --triangulate)",
                   polys.count, polys.count == 1 ? "" : "s", polys.first_face, polys.first_size));
 }
 
@@ -149,9 +161,19 @@ inline Error index_out_of_range(const std::string& path, size_t face, int64_t in
       fmt::format("face {} references vertex {} but the mesh has {} vertices", face, index, count));
 }
 
-// The checks every reader ends with.
-inline Status finish(const std::string& path, const TriMesh& mesh, const PolygonStats& polys) {
-  if (polys.count > 0) return polygon_error(path, polys);
+inline Error too_many_corners(const std::string& path, size_t face, uint64_t n) {
+  return fail(path, ErrorCode::kLimit,
+              fmt::format("face {} has {} vertices, more than the {} a polygon may have", face, n,
+                          kMaxPolygonCorners));
+}
+
+// Appends the triangles of the kept polygons (triangulate.cpp).
+Status triangulate_polygons(const std::string& path, TriMesh& mesh, const PolygonStats& polys);
+
+// The checks every reader ends with (and the triangulation of kept polygons).
+inline Status finish(const std::string& path, TriMesh& mesh, const PolygonStats& polys) {
+  if (polys.count > 0 && !polys.keep) return polygon_error(path, polys);
+  if (polys.count > 0) SRWAVE_TRY(triangulate_polygons(path, mesh, polys));
   if (mesh.triangles.empty()) return fail(path, ErrorCode::kInvalidMesh, "the mesh has no faces");
   return check_mesh_arrays(mesh, path);
 }
@@ -182,9 +204,14 @@ inline Rgb8 color_from(double r, double g, double b, bool unit_range) {
   return {c(r), c(g), c(b)};
 }
 
-Result<TriMesh> read_ply(const std::string& path, std::string_view data);
-Result<TriMesh> read_off(const std::string& path, std::string_view data);
-Result<TriMesh> read_obj(const std::string& path, std::string_view data);
-Result<TriMesh> read_stl(const std::string& path, std::string_view data);
+Result<TriMesh> read_ply(const std::string& path, std::string_view data,
+                         const ReadOptions& options);
+Result<TriMesh> read_off(const std::string& path, std::string_view data,
+                         const ReadOptions& options);
+Result<TriMesh> read_obj(const std::string& path, std::string_view data,
+                         const ReadOptions& options);
+// STL facets are triangles: a polygon facet stays an error.
+Result<TriMesh> read_stl(const std::string& path, std::string_view data,
+                         const ReadOptions& options);
 
 }  // namespace srwave::io_detail

@@ -7,7 +7,8 @@ namespace srwave::io_detail {
 // ---------------------------------------------------------------------------------------------
 // OFF
 
-Result<TriMesh> read_off(const std::string& path, std::string_view data) {
+Result<TriMesh> read_off(const std::string& path, std::string_view data,
+                         const ReadOptions& options) {
   TextCursor cur(data.data(), data.data() + data.size(), true);
   std::string_view tok;
   if (!cur.next(tok)) return fail(path, ErrorCode::kParse, "no OFF header (only comments)");
@@ -48,7 +49,7 @@ Result<TriMesh> read_off(const std::string& path, std::string_view data) {
   SRWAVE_TRY(check_count(path, "faces", nf, kMaxFaces, 2, data.size() + 1));
 
   TriMesh mesh;
-  PolygonStats polys;
+  PolygonStats polys(options);
   mesh.positions.resize(nv);
   bool all_colored = has_colors;
   if (has_colors) mesh.colors.resize(nv);
@@ -105,6 +106,8 @@ Result<TriMesh> read_off(const std::string& path, std::string_view data) {
           fmt::format("line {}: bad vertex count {} in face {}", cur.line(), quote(tok), f));
     }
     if (n < 3) return too_few_corners(path, f, static_cast<uint64_t>(n));
+    const bool keep = n > 3 && polys.keep;
+    if (keep && n > kMaxPolygonCorners) return too_many_corners(path, f, static_cast<uint64_t>(n));
     Tri t{};
     for (int64_t k = 0; k < n; ++k) {
       if (!cur.next(tok)) {
@@ -119,6 +122,7 @@ Result<TriMesh> read_off(const std::string& path, std::string_view data) {
       }
       if (v < 0 || static_cast<uint64_t>(v) >= nv) return index_out_of_range(path, f, v, nv);
       if (k < 3) t[k] = static_cast<uint32_t>(v);
+      if (keep) polys.corners.push_back(static_cast<uint32_t>(v));
     }
     cur.skip_line();  // optional face colour
     if (n > 3) {
@@ -134,9 +138,10 @@ Result<TriMesh> read_off(const std::string& path, std::string_view data) {
 // ---------------------------------------------------------------------------------------------
 // OBJ
 
-Result<TriMesh> read_obj(const std::string& path, std::string_view data) {
+Result<TriMesh> read_obj(const std::string& path, std::string_view data,
+                         const ReadOptions& options) {
   TriMesh mesh;
-  PolygonStats polys;
+  PolygonStats polys(options);
   size_t colored = 0;
   size_t line_no = 0;
   // 1-based positive indices may refer to vertices defined later, so their range check waits
@@ -208,6 +213,12 @@ Result<TriMesh> read_obj(const std::string& path, std::string_view data) {
           }
         }
         if (n < 3) t[n] = static_cast<uint32_t>(idx);
+        // Kept for a polygon (the first three too, once a fourth comes).
+        if (polys.keep && n == 3) polys.corners.insert(polys.corners.end(), t.begin(), t.end());
+        if (polys.keep && n >= 3) {
+          if (n >= kMaxPolygonCorners) return too_many_corners(path, face, n + 1);
+          polys.corners.push_back(static_cast<uint32_t>(idx));
+        }
         ++n;
       }
       if (n < 3) return too_few_corners(path, face, static_cast<uint64_t>(n));
@@ -223,7 +234,7 @@ Result<TriMesh> read_obj(const std::string& path, std::string_view data) {
     // Everything else (vt, vn, g, o, s, usemtl, mtllib, l, ...) carries nothing we keep.
   }
   if (colored != mesh.positions.size()) mesh.colors.clear();  // some but not all: keep none
-  if (polys.count > 0) return polygon_error(path, polys);
+  if (polys.count > 0 && !polys.keep) return polygon_error(path, polys);
   const uint64_t nv = mesh.positions.size();
   for (size_t f = 0; f < mesh.triangles.size(); ++f) {
     for (uint32_t v : mesh.triangles[f]) {

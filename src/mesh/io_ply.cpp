@@ -398,8 +398,21 @@ Status read_ply_body(const std::string& path, const PlyHeader& h, Source& src, T
           }
           if (n != 3) {
             if (n < 3) return too_few_corners(path, i, static_cast<uint64_t>(n));
+            if (!polys.keep) {
+              polys.add(i, static_cast<uint64_t>(n));
+              SRWAVE_PLY_READ(src.skip(p.type, static_cast<uint64_t>(n)));
+              continue;
+            }
+            if (n > kMaxPolygonCorners) return too_many_corners(path, i, static_cast<uint64_t>(n));
+            for (int64_t c = 0; c < n; ++c) {
+              int64_t v = 0;
+              SRWAVE_PLY_READ(src.read_int(p.type, v));
+              if (v < 0 || static_cast<uint64_t>(v) >= h.vertex_count) {
+                return index_out_of_range(path, i, v, h.vertex_count);
+              }
+              polys.corners.push_back(static_cast<uint32_t>(v));
+            }
             polys.add(i, static_cast<uint64_t>(n));
-            SRWAVE_PLY_READ(src.skip(p.type, static_cast<uint64_t>(n)));
             continue;
           }
           Tri t;
@@ -431,12 +444,13 @@ Status read_ply_body(const std::string& path, const PlyHeader& h, Source& src, T
   return Ok{};
 }
 
-Result<TriMesh> read_ply(const std::string& path, std::string_view data) {
+Result<TriMesh> read_ply(const std::string& path, std::string_view data,
+                         const ReadOptions& options) {
   auto header = parse_ply_header(path, data);
   if (!header) return header.error();
   const PlyHeader& h = *header;
   TriMesh mesh;
-  PolygonStats polys;
+  PolygonStats polys(options);
   const char* begin = data.data() + h.data_offset;
   const char* end = data.data() + data.size();
   if (h.format == PlyFormat::kAscii) {

@@ -72,7 +72,7 @@ Result<TriMesh> read_stl_binary(const std::string& path, std::string_view data) 
     }
     SRWAVE_TRY(welder.add(path, f, c, mesh));
   }
-  SRWAVE_TRY(finish(path, mesh, {}));
+  SRWAVE_TRY(finish(path, mesh, PolygonStats()));
   return mesh;
 }
 
@@ -147,7 +147,7 @@ Result<TriMesh> read_stl_ascii(const std::string& path, std::string_view data) {
   return mesh;
 }
 
-Result<TriMesh> read_stl(const std::string& path, std::string_view data) {
+Result<TriMesh> read_stl(const std::string& path, std::string_view data, const ReadOptions&) {
   // Binary STL files may also start with "solid"; the exact binary size settles it.
   bool binary = true;
   if (data.substr(0, 5) == "solid") {

@@ -94,9 +94,9 @@ std::string obj_bytes(const TriMesh& mesh, bool colors) {
 
 }  // namespace
 
-Result<TriMesh> read_mesh(const std::string& path) {
+Result<TriMesh> read_mesh(const std::string& path, const ReadOptions& options) {
   const std::string ext = file_extension(path);
-  Result<TriMesh> (*reader)(const std::string&, std::string_view) = nullptr;
+  Result<TriMesh> (*reader)(const std::string&, std::string_view, const ReadOptions&) = nullptr;
   if (ext == "ply") reader = read_ply;
   if (ext == "off") reader = read_off;
   if (ext == "obj") reader = read_obj;
@@ -111,7 +111,7 @@ Result<TriMesh> read_mesh(const std::string& path) {
   auto bytes = read_file_bytes(path);
   if (!bytes) return bytes.error();
   if (bytes->empty()) return fail(path, ErrorCode::kParse, "empty file");
-  return reader(path, std::string_view(bytes->data(), bytes->size()));
+  return reader(path, std::string_view(bytes->data(), bytes->size()), options);
 }
 
 Status write_mesh(const std::string& path, const TriMesh& mesh, const WriteOptions& options) {

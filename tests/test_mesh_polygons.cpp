@@ -1,0 +1,133 @@
+// Polygon faces on load (ReadOptions::triangulate_polygons): each polygon of n corners becomes
+// n - 2 triangles that tile it (no overlap, nothing outside) with the polygon's orientation, in
+// OFF, OBJ and PLY; without the option a polygon stays an error; bad polygons are errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "srwave/mesh_io.h"
+#include "srwave/topology.h"
+#include "test_support.h"
+
+namespace srwave {
+namespace {
+
+// Writes `text` to `name` in `folder` and reads it.
+Result<TriMesh> read_text(const std::string& folder, const std::string& name,
+                          const std::string& text, bool triangulate) {
+  const std::string path = folder + "/" + name;
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
+  return read_mesh(path, {.triangulate_polygons = triangulate});
+}
+
+// An L-shaped hexagon in the plane z = 1 (reflex corner at vertex 3), counter-clockwise seen
+// from +z, area 3; and a unit square beside it (vertices 6-9).
+const char* const kOff =
+    "OFF\n10 2 0\n"
+    "0 0 1\n2 0 1\n2 1 1\n1 1 1\n1 2 1\n0 2 1\n"
+    "3 0 1\n4 0 1\n4 1 1\n3 1 1\n"
+    "6 0 1 2 3 4 5\n4 6 7 8 9\n";
+
+double area(const TriMesh& m, const Tri& t) {
+  const Vec3d& a = m.positions[t[0]];
+  return 0.5 * norm(cross(m.positions[t[1]] - a, m.positions[t[2]] - a));
+}
+
+// The triangles tile the polygons: n - 2 each, every one facing +z, their (unsigned) areas
+// summing to the polygons' (a fan from the wrong corner of the L would cover 1 unit more).
+void expect_tiled(const Result<TriMesh>& r) {
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->triangles.size(), 4u + 2u);
+  double total = 0;
+  for (const Tri& t : r->triangles) {
+    const Vec3d& a = r->positions[t[0]];
+    EXPECT_GT(cross(r->positions[t[1]] - a, r->positions[t[2]] - a).z, 0);
+    total += area(*r, t);
+  }
+  EXPECT_NEAR(total, 3 + 1, 1e-12);
+  const TopologyReport topo =
+      analyze_topology(r->triangles, static_cast<uint32_t>(r->positions.size()));
+  EXPECT_TRUE(topo.manifold && topo.oriented);
+  EXPECT_EQ(topo.components, 2u);
+}
+
+TEST(MeshPolygons, OffObjAndPlyPolygonsAreTiled) {
+  const std::string dir = testing::temp_dir();
+  expect_tiled(read_text(dir, "l.off", kOff, true));
+  expect_tiled(read_text(dir, "l.obj",
+                         "v 0 0 1\nv 2 0 1\nv 2 1 1\nv 1 1 1\nv 1 2 1\nv 0 2 1\n"
+                         "f 1/1 2/2 3/3 4/4 5/5 6/6\n"
+                         "v 3 0 1\nv 4 0 1\nv 4 1 1\nv 3 1 1\nf -4 -3 -2 -1\n",
+                         true));
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 10\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 1\n2 0 1\n2 1 1\n1 1 1\n1 2 1\n0 2 1\n3 0 1\n4 0 1\n4 1 1\n3 1 1\n"
+      "6 0 1 2 3 4 5\n4 6 7 8 9\n";
+  expect_tiled(read_text(dir, "l.ply", ply, true));
+  // The same files without the option: the polygons are an error, as before.
+  for (const char* name : {"l.off", "l.obj", "l.ply"}) {
+    auto r = read_mesh(dir + "/" + name);
+    ASSERT_FALSE(r.ok()) << name;
+    EXPECT_NE(r.error().message.find("2 polygon faces"), std::string::npos) << r.error().message;
+  }
+}
+
+// A clockwise polygon keeps its orientation: its triangles face -z.
+TEST(MeshPolygons, OrientationFollowsTheCorners) {
+  auto r = read_text(testing::temp_dir(), "cw.off",
+                     "OFF\n5 1 0\n0 0 0\n0 1 0\n1 2 0\n2 1 0\n2 0 0\n5 0 1 2 3 4\n", true);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->triangles.size(), 3u);
+  for (const Tri& t : r->triangles) {
+    const Vec3d& a = r->positions[t[0]];
+    EXPECT_LT(cross(r->positions[t[1]] - a, r->positions[t[2]] - a).z, 0);
+  }
+}
+
+// CGAL samples made of quads and other polygons become closed, oriented manifolds.
+TEST(MeshPolygons, CgalPolygonSamples) {
+  for (const char* name : {"cube_quad.off", "mpi.off", "3torus.off", "double-torus-example.off"}) {
+    auto r = read_mesh(testing::sample_mesh(name), {.triangulate_polygons = true});
+    ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
+    const TopologyReport topo =
+        analyze_topology(r->triangles, static_cast<uint32_t>(r->positions.size()));
+    EXPECT_TRUE(topo.manifold && topo.oriented) << name;
+    EXPECT_EQ(topo.boundary_loops, 0u) << name;
+    EXPECT_EQ(find_face_defects(*r).zero_area_faces, 0u) << name;
+  }
+}
+
+TEST(MeshPolygons, BadPolygonsAreErrors) {
+  const std::string dir = testing::temp_dir();
+  auto expect = [](const Result<TriMesh>& r, ErrorCode code, const std::string& needle) {
+    ASSERT_FALSE(r.ok()) << needle;
+    EXPECT_EQ(r.error().code, code) << r.error().message;
+    EXPECT_NE(r.error().message.find(needle), std::string::npos) << r.error().message;
+    EXPECT_EQ(r.error().message.find('\n'), std::string::npos);
+  };
+  // All corners on a line: nothing to tile.
+  expect(read_text(dir, "line.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 0\n4 0 1 2 3\n", true),
+         ErrorCode::kInvalidMesh, "cannot triangulate face 0");
+  // A corner that is not finite, an index past the vertices (OBJ checks it at the end).
+  expect(read_text(dir, "nan.off", "OFF\n4 1 0\n0 0 0\n1 0 0\nnan 1 0\n0 1 0\n4 0 1 2 3\n", true),
+         ErrorCode::kInvalidMesh, "");
+  expect(read_text(dir, "far.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3 9\n", true),
+         ErrorCode::kInvalidMesh, "references vertex");
+  // More corners than a polygon may have, refused before reading them all.
+  const uint32_t n = kMaxPolygonCorners + 1;
+  std::ostringstream big;
+  big << "OFF\n" << n << " 1 0\n";
+  for (uint32_t k = 0; k < n; ++k)
+    big << std::cos(2 * M_PI * k / n) << " " << std::sin(2 * M_PI * k / n) << " 0\n";
+  big << n;
+  for (uint32_t k = 0; k < n; ++k) big << " " << k;
+  big << "\n";
+  expect(read_text(dir, "big.off", big.str(), true), ErrorCode::kLimit, "more than the 4096");
+}
+
+}  // namespace
+}  // namespace srwave
