@@ -22,7 +22,8 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for path in "$meshes"/*.off "$meshes"/*.ply "$meshes"/*.stl; do
   name=$(basename "$path")
-  # Only a mesh srwave reads, with enough vertices (info fails on what encode would refuse).
+  # Only a mesh srwave reads (polygon meshes are skipped: no --triangulate), with enough
+  # vertices; rd may still refuse it (non-manifold), which the page lists.
   if ! "$build/srwave" info "$path" --json > "$tmp/info.json" 2> /dev/null; then continue; fi
   vertices=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["vertices"])' \
     "$tmp/info.json")
@@ -70,8 +71,8 @@ for name in done:
 
 
 def median(v):
-    v = sorted(v)
-    return f"{v[len(v) // 2]:.3f}" if v else "-"
+    v, m = sorted(v), len(v) // 2
+    return f"{(v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])):.3f}" if v else "-"
 
 
 def share(v, bound):

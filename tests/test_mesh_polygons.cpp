@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <iomanip>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -88,6 +90,62 @@ TEST(MeshPolygons, OrientationFollowsTheCorners) {
   }
 }
 
+// The orientation holds where a per-triangle normal test fails: polygons far from planar (a
+// crown of random heights over a circle), tiny polygons far from the origin (UTM-like
+// coordinates), and huge coordinates (1e155, where CGAL's normals overflowed and GMP trapped).
+// A polygon and its reverse give reversed triangles, and the result is an oriented manifold
+// once the polygon is closed off by a fan to an apex.
+TEST(MeshPolygons, OrientationOfBentTinyAndHugePolygons) {
+  const std::string dir = testing::temp_dir();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> height(-1, 1);
+  auto polygon = [&](int n, double radius, Vec3d centre, bool bent) {
+    std::vector<Vec3d> p;
+    for (int k = 0; k < n; ++k) {
+      const double a = 2 * M_PI * k / n;
+      p.push_back(centre + Vec3d{radius * std::cos(a), radius * std::sin(a),
+                                 bent ? radius * height(rng) : 0});
+    }
+    return p;
+  };
+  // The polygon, reversed or not, and a fan from an apex below: closed, so oriented exactly
+  // when the polygon's triangles agree with the fan's.
+  auto closed = [&](const std::vector<Vec3d>& p, double radius, bool reversed) {
+    const auto n = static_cast<int>(p.size());
+    const Vec3d apex = p[0] + Vec3d{0, 0, -3 * radius};
+    std::ostringstream off;
+    off << std::setprecision(17) << "OFF\n" << n + 1 << " " << n + 1 << " 0\n";
+    for (const Vec3d& q : p) off << q.x << " " << q.y << " " << q.z << "\n";
+    off << apex.x << " " << apex.y << " " << apex.z << "\n" << n;
+    for (int k = 0; k < n; ++k) off << " " << (reversed ? n - 1 - k : k);
+    off << "\n";
+    for (int k = 0; k < n; ++k) {
+      const int a = k, b = (k + 1) % n;
+      off << "3 " << (reversed ? a : b) << " " << (reversed ? b : a) << " " << n << "\n";
+    }
+    return off.str();
+  };
+  struct Case {
+    double radius;
+    Vec3d centre;
+    bool bent;
+  };
+  for (const Case& c : {Case{1, {0, 0, 0}, true}, Case{1e-4, {5e5, 4e6, 100}, false},
+                        Case{1e155, {0, 0, 0}, false}, Case{1e155, {1e155, 0, 0}, true}}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      const std::vector<Vec3d> p = polygon(6 + trial % 5, c.radius, c.centre, c.bent);
+      for (bool reversed : {false, true}) {
+        auto r = read_text(dir, "o.off", closed(p, c.radius, reversed), true);
+        ASSERT_TRUE(r.ok()) << c.radius << ": " << r.error().message;
+        const TopologyReport topo =
+            analyze_topology(r->triangles, static_cast<uint32_t>(r->positions.size()));
+        EXPECT_TRUE(topo.manifold && topo.oriented) << c.radius << " trial " << trial;
+        EXPECT_EQ(topo.boundary_loops, 0u);
+      }
+    }
+  }
+}
+
 // CGAL samples made of quads and other polygons become closed, oriented manifolds.
 TEST(MeshPolygons, CgalPolygonSamples) {
   for (const char* name : {"cube_quad.off", "mpi.off", "3torus.off", "double-torus-example.off"}) {
@@ -116,7 +174,9 @@ TEST(MeshPolygons, BadPolygonsAreErrors) {
   expect(read_text(dir, "nan.off", "OFF\n4 1 0\n0 0 0\n1 0 0\nnan 1 0\n0 1 0\n4 0 1 2 3\n", true),
          ErrorCode::kInvalidMesh, "");
   expect(read_text(dir, "far.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3 9\n", true),
-         ErrorCode::kInvalidMesh, "references vertex");
+         ErrorCode::kInvalidMesh, "references vertex 9");  // OBJ's own, 1-based
+  expect(read_text(dir, "twice.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n5 0 1 2 0 3\n", true),
+         ErrorCode::kInvalidMesh, "face 0 lists vertex 0 twice");
   // More corners than a polygon may have, refused before reading them all.
   const uint32_t n = kMaxPolygonCorners + 1;
   std::ostringstream big;
@@ -126,7 +186,7 @@ TEST(MeshPolygons, BadPolygonsAreErrors) {
   big << n;
   for (uint32_t k = 0; k < n; ++k) big << " " << k;
   big << "\n";
-  expect(read_text(dir, "big.off", big.str(), true), ErrorCode::kLimit, "more than the 4096");
+  expect(read_text(dir, "big.off", big.str(), true), ErrorCode::kLimit, "more than the 256");
 }
 
 }  // namespace

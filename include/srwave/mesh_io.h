@@ -18,8 +18,9 @@ struct ReadOptions {
   // minimal-area hole filling for a polygon far from planar. Off: a polygon face is an error.
   bool triangulate_polygons = false;
 };
-// Polygons of more corners are refused even with triangulate_polygons (the fallback is cubic).
-inline constexpr uint32_t kMaxPolygonCorners = 4096;
+// Polygons of more corners are refused even with triangulate_polygons: a polygon far from planar
+// falls back to a search cubic in time and quadratic in memory (2048 corners: 11 s, 1.1 GB).
+inline constexpr uint32_t kMaxPolygonCorners = 256;
 
 // Reads a mesh, choosing the format by extension (.off .obj .ply .stl, any case).
 Result<TriMesh> read_mesh(const std::string& path, const ReadOptions& options = {});

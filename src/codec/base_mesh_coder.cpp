@@ -323,8 +323,12 @@ Result<EncodedBase> encode_base_mesh(const SrHierarchy& h, std::span<const Vec3d
       last = vertex_match.error();
       continue;
     }
+    // A match the faces contradict (two positions within the radius): finer bits may part them.
     auto face_match = match_faces(base.triangles, decoded->triangles, *vertex_match);
-    if (!face_match) return face_match.error();
+    if (!face_match) {
+      last = face_match.error();
+      continue;
+    }
     const auto vertices = static_cast<uint32_t>(decoded->vertex_count());
     EncodedBase out;
     out.bytes = std::move(bytes.value());

@@ -50,14 +50,14 @@ struct DracoBase {
   double range = 0;
   double step(int bits) const { return range / static_cast<double>((uint64_t{1} << bits) - 1); }
   // How far a decoded vertex may lie from its original: within half a step on each axis, so
-  // within one step in space, plus the rounding of Draco's float32 output (a few units in the
-  // last place of the largest coordinate, which exceed the step of a fine grid far from the
-  // origin).
+  // within one step in space, plus the rounding of Draco's float32 output (its dequantisation
+  // rounds a few times, each by up to an ulp of the largest coordinate; 16 ulps is ample, and
+  // exceeds the step of a fine grid far from the origin).
   double match_radius(int bits) const {
     const double largest =
         std::max({std::abs(box.min.x), std::abs(box.min.y), std::abs(box.min.z),
                   std::abs(box.max.x), std::abs(box.max.y), std::abs(box.max.z)});
-    return step(bits) + 4 * largest * std::numeric_limits<float>::epsilon();
+    return step(bits) + 16 * largest * std::numeric_limits<float>::epsilon();
   }
   // The grid point p rounds to, in steps from the box's corner on each axis.
   std::array<int64_t, 3> cell(const Vec3d& p, int bits) const {

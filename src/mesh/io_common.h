@@ -127,6 +127,7 @@ struct PolygonStats {
   size_t first_face = 0;
   uint64_t first_size = 0;
   bool keep = false;
+  bool one_based = false;         // the file's indices start at 1 (OBJ): for the messages
   std::vector<uint32_t> corners;  // kept polygons' corners, one polygon after another
   std::vector<uint32_t> sizes;    // per kept polygon
   std::vector<size_t> faces;      // per kept polygon: its face index in the file

@@ -142,6 +142,7 @@ Result<TriMesh> read_obj(const std::string& path, std::string_view data,
                          const ReadOptions& options) {
   TriMesh mesh;
   PolygonStats polys(options);
+  polys.one_based = true;
   size_t colored = 0;
   size_t line_no = 0;
   // 1-based positive indices may refer to vertices defined later, so their range check waits

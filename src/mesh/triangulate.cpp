@@ -7,6 +7,9 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <span>
 #include <vector>
 
@@ -17,16 +20,26 @@ namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 
-// The triangles of one polygon (corner indices into `positions`), each turned to the
-// polygon's orientation (its Newell normal); empty if CGAL finds none.
+// The triangles of one polygon (corner indices into `positions`, finite and distinct), or
+// empty if CGAL finds none. CGAL sees the corners moved to their centroid and scaled to a unit
+// box: the triangulation is the same, and no normal of huge coordinates overflows on the way
+// (corners near 1e155 made GMP trap). Each triangle lists its corners in the polygon's order,
+// which for a triangulation of a disc is the polygon's orientation, planar or not.
 std::vector<Tri> triangulate_polygon(std::span<const Vec3d> positions,
                                      std::span<const uint32_t> corners) {
+  Vec3d low = positions[corners[0]], high = low;
+  for (uint32_t c : corners) {
+    const Vec3d& p = positions[c];
+    low = {std::min(low.x, p.x), std::min(low.y, p.y), std::min(low.z, p.z)};
+    high = {std::max(high.x, p.x), std::max(high.y, p.y), std::max(high.z, p.z)};
+  }
+  const Vec3d centre = 0.5 * low + 0.5 * high;  // halves first: no overflow
+  const double extent = std::max(
+      {0.5 * high.x - 0.5 * low.x, 0.5 * high.y - 0.5 * low.y, 0.5 * high.z - 0.5 * low.z});
+  if (!(extent > 0) || !std::isfinite(extent)) return {};
   std::vector<Kernel::Point_3> points;
-  Vec3d newell{};
-  for (size_t k = 0; k < corners.size(); ++k) {
-    const Vec3d& p = positions[corners[k]];
-    const Vec3d& q = positions[corners[(k + 1) % corners.size()]];
-    newell += cross(p, q);
+  for (uint32_t c : corners) {
+    const Vec3d p = (1 / extent) * (positions[c] - centre);
     points.emplace_back(p.x, p.y, p.z);
   }
   std::vector<CGAL::Triple<int, int, int>> patch;
@@ -35,11 +48,11 @@ std::vector<Tri> triangulate_polygon(std::span<const Vec3d> positions,
       CGAL::parameters::use_2d_constrained_delaunay_triangulation(true));
   std::vector<Tri> out;
   for (const auto& t : patch) {
-    Tri tri{corners[t.first], corners[t.second], corners[t.third]};
-    const Vec3d& a = positions[tri[0]];
-    if (dot(cross(positions[tri[1]] - a, positions[tri[2]] - a), newell) < 0)
-      std::swap(tri[1], tri[2]);
-    out.push_back(tri);
+    std::array<int, 3> k{t.first, t.second, t.third};
+    std::sort(k.begin(), k.end());
+    if (k[0] < 0 || k[2] >= static_cast<int>(corners.size()) || k[0] == k[1] || k[1] == k[2])
+      return {};
+    out.push_back({corners[k[0]], corners[k[1]], corners[k[2]]});
   }
   return out;
 }
@@ -48,24 +61,32 @@ std::vector<Tri> triangulate_polygon(std::span<const Vec3d> positions,
 
 Status triangulate_polygons(const std::string& path, TriMesh& mesh, const PolygonStats& polys) {
   const uint64_t nv = mesh.positions.size();
+  std::vector<uint32_t> sorted;
   size_t start = 0;
   for (size_t i = 0; i < polys.sizes.size(); ++i) {
     const std::span<const uint32_t> corners(polys.corners.data() + start, polys.sizes[i]);
     start += polys.sizes[i];
+    const size_t face = polys.faces[i];
     for (uint32_t v : corners)
-      if (v >= nv) return index_out_of_range(path, polys.faces[i], v, nv);
-    for (uint32_t v : corners)
-      if (!std::isfinite(mesh.positions[v].x) || !std::isfinite(mesh.positions[v].y) ||
-          !std::isfinite(mesh.positions[v].z))
+      if (v >= nv) return index_out_of_range(path, face, int64_t{v} + polys.one_based, nv);
+    for (uint32_t v : corners) {
+      const Vec3d& p = mesh.positions[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
         return fail(path, ErrorCode::kInvalidMesh,
-                    fmt::format("face {} has a vertex with a non-finite coordinate ({})",
-                                polys.faces[i], v));
+                    fmt::format("face {} has a vertex with a non-finite coordinate ({})", face,
+                                uint64_t{v} + polys.one_based));
+    }
+    sorted.assign(corners.begin(), corners.end());
+    std::sort(sorted.begin(), sorted.end());
+    if (auto it = std::adjacent_find(sorted.begin(), sorted.end()); it != sorted.end())
+      return fail(
+          path, ErrorCode::kInvalidMesh,
+          fmt::format("face {} lists vertex {} twice", face, uint64_t{*it} + polys.one_based));
     const std::vector<Tri> triangles = triangulate_polygon(mesh.positions, corners);
     if (triangles.size() + 2 != corners.size())
       return fail(path, ErrorCode::kInvalidMesh,
-                  fmt::format("cannot triangulate face {} ({} vertices): a degenerate or "
-                              "self-intersecting polygon",
-                              polys.faces[i], corners.size()));
+                  fmt::format("cannot triangulate face {} ({} vertices): a degenerate polygon",
+                              face, corners.size()));
     if (mesh.triangles.size() + triangles.size() > kMaxFaces)
       return fail(path, ErrorCode::kLimit, fmt::format("more than {} faces", kMaxFaces));
     mesh.triangles.insert(mesh.triangles.end(), triangles.begin(), triangles.end());
