@@ -184,6 +184,8 @@ EncodeOptions mesh_encode_options() {
   EncodeOptions o;
   o.max_bytes = static_cast<uint64_t>(kTargetBpv * sr_mesh().hierarchy.total_vertex_count() / 8);
   o.threads = 1;
+  // Pinned: the automatic choice finds no creases here, but the file must not follow it.
+  o.crease_angle_degrees = 0;
   return o;
 }
 
@@ -410,6 +412,7 @@ const RemeshedFixture& remeshed_fixture(int per_sr_vertex) {
     RemeshOptions o;
     o.levels = 5;
     o.evaluate = false;
+    o.crease_angle_degrees = 0;  // pinned (the automatic choice takes none on armadillo)
     auto r = input ? remesh(*input, o, "armadillo.off") : Result<RemeshResult>(input.error());
     if (!r) {
       std::fprintf(stderr, "remesh: %s\n", r.error().message.c_str());
@@ -426,6 +429,7 @@ const RemeshedFixture& remeshed_fixture(int per_sr_vertex) {
   o.max_bytes = kTargetBpv * (per_sr_vertex ? f.sr_vertices : input_vertices) / 8;
   o.reference_vertex_count = input_vertices;
   o.threads = 1;
+  o.crease_angle_degrees = 0;
   auto e = encode_mesh(mesh.hierarchy, mesh.positions, o);
   if (!e) {
     std::fprintf(stderr, "encode_mesh: %s\n", e.error().message.c_str());
