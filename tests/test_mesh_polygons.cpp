@@ -92,7 +92,8 @@ TEST(MeshPolygons, OrientationFollowsTheCorners) {
 
 // The orientation holds where a per-triangle normal test fails: polygons far from planar (a
 // crown of random heights over a circle), tiny polygons far from the origin (UTM-like
-// coordinates), and huge coordinates (1e155, where CGAL's normals overflowed and GMP trapped).
+// coordinates), huge coordinates (1e155, where CGAL's normals overflowed and GMP trapped; 1e308,
+// near the largest doubles) and subnormal ones.
 // A polygon and its reverse give reversed triangles, and the result is an oriented manifold
 // once the polygon is closed off by a fan to an apex.
 TEST(MeshPolygons, OrientationOfBentTinyAndHugePolygons) {
@@ -110,9 +111,9 @@ TEST(MeshPolygons, OrientationOfBentTinyAndHugePolygons) {
   };
   // The polygon, reversed or not, and a fan from an apex below: closed, so oriented exactly
   // when the polygon's triangles agree with the fan's.
-  auto closed = [&](const std::vector<Vec3d>& p, double radius, bool reversed) {
+  auto closed = [&](const std::vector<Vec3d>& p, double radius, Vec3d centre, bool reversed) {
     const auto n = static_cast<int>(p.size());
-    const Vec3d apex = p[0] + Vec3d{0, 0, -3 * radius};
+    const Vec3d apex{p[0].x, p[0].y, centre.z - 1.5 * radius};  // below every corner
     std::ostringstream off;
     off << std::setprecision(17) << "OFF\n" << n + 1 << " " << n + 1 << " 0\n";
     for (const Vec3d& q : p) off << q.x << " " << q.y << " " << q.z << "\n";
@@ -131,11 +132,12 @@ TEST(MeshPolygons, OrientationOfBentTinyAndHugePolygons) {
     bool bent;
   };
   for (const Case& c : {Case{1, {0, 0, 0}, true}, Case{1e-4, {5e5, 4e6, 100}, false},
-                        Case{1e155, {0, 0, 0}, false}, Case{1e155, {1e155, 0, 0}, true}}) {
+                        Case{1e155, {0, 0, 0}, false}, Case{1e155, {1e155, 0, 0}, true},
+                        Case{1e308, {0, 0, 0}, true}, Case{1e-310, {0, 0, 0}, false}}) {
     for (int trial = 0; trial < 20; ++trial) {
       const std::vector<Vec3d> p = polygon(6 + trial % 5, c.radius, c.centre, c.bent);
       for (bool reversed : {false, true}) {
-        auto r = read_text(dir, "o.off", closed(p, c.radius, reversed), true);
+        auto r = read_text(dir, "o.off", closed(p, c.radius, c.centre, reversed), true);
         ASSERT_TRUE(r.ok()) << c.radius << ": " << r.error().message;
         const TopologyReport topo =
             analyze_topology(r->triangles, static_cast<uint32_t>(r->positions.size()));

@@ -21,9 +21,9 @@ namespace {
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 
 // The triangles of one polygon (corner indices into `positions`, finite and distinct), or
-// empty if CGAL finds none. CGAL sees the corners moved to their centroid and scaled to a unit
-// box: the triangulation is the same, and no normal of huge coordinates overflows on the way
-// (corners near 1e155 made GMP trap). Each triangle lists its corners in the polygon's order,
+// empty if CGAL finds none. CGAL sees the corners moved to the centre of their box and scaled
+// into [-1, 1]: the triangulation is the same, and no normal of huge coordinates overflows on the
+// way (corners near 1e155 made GMP trap). Each triangle lists its corners in the polygon's order,
 // which for a triangulation of a disc is the polygon's orientation, planar or not.
 std::vector<Tri> triangulate_polygon(std::span<const Vec3d> positions,
                                      std::span<const uint32_t> corners) {
@@ -37,10 +37,13 @@ std::vector<Tri> triangulate_polygon(std::span<const Vec3d> positions,
   const double extent = std::max(
       {0.5 * high.x - 0.5 * low.x, 0.5 * high.y - 0.5 * low.y, 0.5 * high.z - 0.5 * low.z});
   if (!(extent > 0) || !std::isfinite(extent)) return {};
+  // Halves and a division: finite for any finite corners, even near the largest doubles or
+  // with a subnormal extent (where 1 / extent is infinite).
+  auto unit = [&](double x, double c) { return (0.5 * x - 0.5 * c) / extent * 2; };
   std::vector<Kernel::Point_3> points;
   for (uint32_t c : corners) {
-    const Vec3d p = (1 / extent) * (positions[c] - centre);
-    points.emplace_back(p.x, p.y, p.z);
+    const Vec3d& p = positions[c];
+    points.emplace_back(unit(p.x, centre.x), unit(p.y, centre.y), unit(p.z, centre.z));
   }
   std::vector<CGAL::Triple<int, int, int>> patch;
   CGAL::Polygon_mesh_processing::triangulate_hole_polyline(
