@@ -148,17 +148,41 @@ TEST(MeshPolygons, OrientationOfBentTinyAndHugePolygons) {
   }
 }
 
-// CGAL samples made of quads and other polygons become closed, oriented manifolds.
+// The CGAL samples made of quads and other polygons: every one loads; the closed ones become
+// closed, oriented manifolds, the open ones oriented manifolds with their holes; cube4-shuffled,
+// whose faces disagree in orientation in the file, loads but stays unoriented.
 TEST(MeshPolygons, CgalPolygonSamples) {
-  for (const char* name : {"cube_quad.off", "mpi.off", "3torus.off", "double-torus-example.off"}) {
+  const char* const closed[] = {"pyramid.off",   "cube_quad.off",
+                                "beam.off",      "corner_poly.off",
+                                "cube_poly.off", "prim.off",
+                                "corner.off",    "P.off",
+                                "hole.off",      "cross_quad.off",
+                                "3torus.off",    "torus_quad.off",
+                                "mpi.off",       "double-torus-example.off"};
+  const char* const open[] = {"quad.off",
+                              "corner_with_hole.off",
+                              "quads_to_stitch.off",
+                              "corner_with_sharp_edge.off",
+                              "mesh_with_colors.off",
+                              "double-torus-3-holes.off"};
+  auto load = [](const char* name) {
     auto r = read_mesh(testing::sample_mesh(name), {.triangulate_polygons = true});
-    ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
-    const TopologyReport topo =
-        analyze_topology(r->triangles, static_cast<uint32_t>(r->positions.size()));
+    EXPECT_TRUE(r.ok()) << name << ": " << (r.ok() ? "" : r.error().message);
+    if (!r.ok()) return TopologyReport{};
+    EXPECT_EQ(find_face_defects(*r).zero_area_faces, 0u) << name;  // no sliver from a corner
+    return analyze_topology(r->triangles, static_cast<uint32_t>(r->positions.size()));
+  };
+  for (const char* name : closed) {
+    const TopologyReport topo = load(name);
     EXPECT_TRUE(topo.manifold && topo.oriented) << name;
     EXPECT_EQ(topo.boundary_loops, 0u) << name;
-    EXPECT_EQ(find_face_defects(*r).zero_area_faces, 0u) << name;
   }
+  for (const char* name : open) {
+    const TopologyReport topo = load(name);
+    EXPECT_TRUE(topo.manifold && topo.oriented) << name;
+    EXPECT_GT(topo.boundary_loops, 0u) << name;
+  }
+  EXPECT_FALSE(load("cube4-shuffled.off").oriented);
 }
 
 TEST(MeshPolygons, BadPolygonsAreErrors) {
