@@ -148,6 +148,32 @@ TEST(MeshPolygons, OrientationOfBentTinyAndHugePolygons) {
   }
 }
 
+// A planar polygon of the largest size goes through the constrained Delaunay path (no
+// exhaustive search): 254 triangles; and a quad of subnormal size keeps its two.
+TEST(MeshPolygons, LargePlanarAndSubnormalPolygons) {
+  const std::string dir = testing::temp_dir();
+  std::ostringstream off;
+  off << std::setprecision(17) << "OFF\n256 1 0\n";
+  for (int k = 0; k < 256; ++k)  // a wavy star: not convex
+    off << (1 + 0.3 * (k % 2)) * std::cos(2 * M_PI * k / 256) << " "
+        << (1 + 0.3 * (k % 2)) * std::sin(2 * M_PI * k / 256) << " 2\n";
+  off << 256;
+  for (int k = 0; k < 256; ++k) off << " " << k;
+  off << "\n";
+  auto big = read_text(dir, "star.off", off.str(), true);
+  ASSERT_TRUE(big.ok()) << big.error().message;
+  EXPECT_EQ(big->triangles.size(), 254u);
+  const TopologyReport topo =
+      analyze_topology(big->triangles, static_cast<uint32_t>(big->positions.size()));
+  EXPECT_TRUE(topo.manifold && topo.oriented);
+  auto tiny = read_text(dir, "tiny.off",
+                        "OFF\n4 1 0\n0 0 0\n5e-324 0 0\n5e-324 5e-324 0\n0 5e-324 0\n"
+                        "4 0 1 2 3\n",
+                        true);
+  ASSERT_TRUE(tiny.ok()) << tiny.error().message;
+  EXPECT_EQ(tiny->triangles.size(), 2u);
+}
+
 // The CGAL samples made of quads and other polygons: every one loads; the closed ones become
 // closed, oriented manifolds, the open ones oriented manifolds with their holes; cube4-shuffled,
 // whose faces disagree in orientation in the file, loads but stays unoriented.
@@ -203,6 +229,35 @@ TEST(MeshPolygons, BadPolygonsAreErrors) {
          ErrorCode::kInvalidMesh, "references vertex 9");  // OBJ's own, 1-based
   expect(read_text(dir, "twice.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n5 0 1 2 0 3\n", true),
          ErrorCode::kInvalidMesh, "face 0 lists vertex 0 twice");
+  // A large polygon far from planar (a spiral over a sphere) gets no exhaustive search (it took
+  // 0.23 s): refused at once.
+  {
+    std::ostringstream off;
+    off << std::setprecision(17) << "OFF\n256 1 0\n";
+    for (int k = 0; k < 256; ++k) {
+      const double z = -1 + 2 * (k + 0.5) / 256, r = std::sqrt(1 - z * z), t = 2.399963 * k;
+      off << r * std::cos(t) << " " << r * std::sin(t) << " " << z << "\n";
+    }
+    off << 256;
+    for (int k = 0; k < 256; ++k) off << " " << k;
+    off << "\n";
+    expect(read_text(dir, "spiral.off", off.str(), true), ErrorCode::kInvalidMesh,
+           "far from planar with more than 32 corners");
+  }
+  // A file repeating large polygons: bounded per file, refused before any is triangulated.
+  {
+    std::ostringstream off;
+    off << "OFF\n256 257 0\n";
+    for (int k = 0; k < 256; ++k)
+      off << std::cos(2 * M_PI * k / 256) << " " << std::sin(2 * M_PI * k / 256) << " 0\n";
+    for (int f = 0; f < 257; ++f) {
+      off << 256;
+      for (int k = 0; k < 256; ++k) off << " " << k;
+      off << "\n";
+    }
+    expect(read_text(dir, "many.off", off.str(), true), ErrorCode::kLimit,
+           "65792 corners in polygons of more than 32 corners");
+  }
   // More corners than a polygon may have, refused before reading them all.
   const uint32_t n = kMaxPolygonCorners + 1;
   std::ostringstream big;

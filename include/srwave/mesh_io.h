@@ -18,8 +18,8 @@ struct ReadOptions {
   // minimal-area hole filling for a polygon far from planar. Off: a polygon face is an error.
   bool triangulate_polygons = false;
 };
-// Polygons of more corners are refused even with triangulate_polygons: a polygon far from planar
-// falls back to a search cubic in time and quadratic in memory (2048 corners: 11 s, 1.1 GB).
+// Polygons of more corners are refused even with triangulate_polygons: CGAL's searches for a
+// polygon far from planar grow fast (4096 corners on a sphere: 20 s and 2.7 GB; 256: 0.06 s).
 inline constexpr uint32_t kMaxPolygonCorners = 256;
 
 // Reads a mesh, choosing the format by extension (.off .obj .ply .stl, any case).

@@ -20,6 +20,14 @@ namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 
+// Polygons of more corners get only CGAL's Delaunay-based searches (each 32-corner search over
+// all triangulations takes well under a millisecond).
+constexpr size_t kMaxCubicSearchCorners = 32;
+// Those searches still cost up to 0.06 s for 256 corners far from a plane, and a file may
+// repeat such faces: the corners of the polygons above kMaxCubicSearchCorners are bounded per
+// file (about 15 s at most; 1000 cylinder caps of 64 corners stay below).
+constexpr uint64_t kMaxLargePolygonCornersPerFile = 1 << 16;
+
 // The triangles of one polygon (corner indices into `positions`, finite and distinct), or
 // empty if CGAL finds none. CGAL sees the corners moved to the centre of their box and scaled
 // into [-1, 1]: the triangulation is the same, and no normal of huge coordinates overflows on the
@@ -27,28 +35,46 @@ using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 // which for a triangulation of a disc is the polygon's orientation, planar or not.
 std::vector<Tri> triangulate_polygon(std::span<const Vec3d> positions,
                                      std::span<const uint32_t> corners) {
-  Vec3d low = positions[corners[0]], high = low;
+  // First an exact power-of-two scale that brings the largest coordinate near 1 (no rounding;
+  // subnormal polygons become normal ones), then the centre of the box and its half extent.
+  double largest = 0;
   for (uint32_t c : corners) {
     const Vec3d& p = positions[c];
+    largest = std::max({largest, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+  }
+  if (!(largest > 0) || !std::isfinite(largest)) return {};
+  const int exponent = std::ilogb(largest);
+  std::vector<Vec3d> q;
+  for (uint32_t c : corners) {
+    const Vec3d& p = positions[c];
+    q.push_back(
+        {std::ldexp(p.x, -exponent), std::ldexp(p.y, -exponent), std::ldexp(p.z, -exponent)});
+  }
+  Vec3d low = q[0], high = low;
+  for (const Vec3d& p : q) {
     low = {std::min(low.x, p.x), std::min(low.y, p.y), std::min(low.z, p.z)};
     high = {std::max(high.x, p.x), std::max(high.y, p.y), std::max(high.z, p.z)};
   }
-  const Vec3d centre = 0.5 * low + 0.5 * high;  // halves first: no overflow
-  const double extent = std::max(
-      {0.5 * high.x - 0.5 * low.x, 0.5 * high.y - 0.5 * low.y, 0.5 * high.z - 0.5 * low.z});
-  if (!(extent > 0) || !std::isfinite(extent)) return {};
-  // Halves and a division: finite for any finite corners, even near the largest doubles or
-  // with a subnormal extent (where 1 / extent is infinite).
-  auto unit = [&](double x, double c) { return (0.5 * x - 0.5 * c) / extent * 2; };
+  const Vec3d centre = 0.5 * (low + high);
+  const double extent = 0.5 * std::max({high.x - low.x, high.y - low.y, high.z - low.z});
+  if (!(extent > 0)) return {};
   std::vector<Kernel::Point_3> points;
-  for (uint32_t c : corners) {
-    const Vec3d& p = positions[c];
-    points.emplace_back(unit(p.x, centre.x), unit(p.y, centre.y), unit(p.z, centre.z));
+  for (const Vec3d& p : q) {
+    const Vec3d d = p - centre;
+    points.emplace_back(d.x / extent, d.y / extent, d.z / extent);
   }
+  // CGAL's last resort, the search over all triangulations, is cubic in time and quadratic in
+  // memory: small polygons only (a file may repeat a large one).
+  const bool cubic = corners.size() <= kMaxCubicSearchCorners;
   std::vector<CGAL::Triple<int, int, int>> patch;
-  CGAL::Polygon_mesh_processing::triangulate_hole_polyline(
-      points, std::back_inserter(patch),
-      CGAL::parameters::use_2d_constrained_delaunay_triangulation(true));
+  try {
+    CGAL::Polygon_mesh_processing::triangulate_hole_polyline(
+        points, std::back_inserter(patch),
+        CGAL::parameters::use_2d_constrained_delaunay_triangulation(true)
+            .do_not_use_cubic_algorithm(!cubic));
+  } catch (...) {  // CGAL_error, a constraint intersection, memory: no triangulation
+    return {};
+  }
   std::vector<Tri> out;
   for (const auto& t : patch) {
     std::array<int, 3> k{t.first, t.second, t.third};
@@ -64,6 +90,14 @@ std::vector<Tri> triangulate_polygon(std::span<const Vec3d> positions,
 
 Status triangulate_polygons(const std::string& path, TriMesh& mesh, const PolygonStats& polys) {
   const uint64_t nv = mesh.positions.size();
+  uint64_t large = 0;
+  for (uint32_t n : polys.sizes)
+    if (n > kMaxCubicSearchCorners) large += n;
+  if (large > kMaxLargePolygonCornersPerFile)
+    return fail(path, ErrorCode::kLimit,
+                fmt::format("{} corners in polygons of more than {} corners, above the {} "
+                            "--triangulate takes: triangulate the mesh first",
+                            large, kMaxCubicSearchCorners, kMaxLargePolygonCornersPerFile));
   std::vector<uint32_t> sorted;
   size_t start = 0;
   for (size_t i = 0; i < polys.sizes.size(); ++i) {
@@ -88,8 +122,9 @@ Status triangulate_polygons(const std::string& path, TriMesh& mesh, const Polygo
     const std::vector<Tri> triangles = triangulate_polygon(mesh.positions, corners);
     if (triangles.size() + 2 != corners.size())
       return fail(path, ErrorCode::kInvalidMesh,
-                  fmt::format("cannot triangulate face {} ({} vertices): a degenerate polygon",
-                              face, corners.size()));
+                  fmt::format("cannot triangulate face {} ({} vertices): degenerate, or far "
+                              "from planar with more than {} corners",
+                              face, corners.size(), kMaxCubicSearchCorners));
     if (mesh.triangles.size() + triangles.size() > kMaxFaces)
       return fail(path, ErrorCode::kLimit, fmt::format("more than {} faces", kMaxFaces));
     mesh.triangles.insert(mesh.triangles.end(), triangles.begin(), triangles.end());
