@@ -14,20 +14,14 @@ if [[ ${SRWAVE_RD_NO_BUILD:-0} != 1 ]]; then SRWAVE_BUILD_DIR=$build bash script
 meshes="$build/data-cache/data/meshes"
 options="--clusters 1 --transform auto --bpv 1,2,3,4,6,8,12,16,24,32 --full --draco"
 options+=" --draco-bits 8,10"
-codec_state=$(git rev-parse --short HEAD)
-if [[ -n $(git status --porcelain -- src include apps 2>/dev/null) ]]; then
-  codec_state="$codec_state with uncommitted changes in src/, include/ or apps/"
-fi
+source scripts/sweep_common.sh
+codec_state=$(code_state)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for path in "$meshes"/*.off "$meshes"/*.ply "$meshes"/*.stl; do
+# Samples rd may still refuse (non-manifold) are listed on the page.
+samples_with_vertices "$build" "$meshes" "$min_vertices" > "$tmp/samples"
+while read -r path vertices <&3; do
   name=$(basename "$path")
-  # Only a mesh srwave reads (polygon meshes are skipped: no --triangulate), with enough
-  # vertices; rd may still refuse it (non-manifold), which the page lists.
-  if ! "$build/srwave" info "$path" --json > "$tmp/info.json" 2> /dev/null; then continue; fi
-  vertices=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["vertices"])' \
-    "$tmp/info.json")
-  ((vertices >= min_vertices)) || continue
   echo "rd: $name ($vertices vertices)" >&2
   # shellcheck disable=SC2086  # the option string is split into words on purpose
   if "$build/srwave" rd "$path" $options --threads "$threads" -o "$tmp/$name.csv" --json \
@@ -36,7 +30,7 @@ for path in "$meshes"/*.off "$meshes"/*.ply "$meshes"/*.stl; do
   else
     echo "$name|$(tail -1 "$tmp/$name.err")" >> "$tmp/failed"
   fi
-done
+done 3< "$tmp/samples"
 python3 - "$tmp" "$codec_state" "$options" "$threads" "$min_vertices" > "$tmp/sweep.md" <<'PY'
 import json, os, sys
 folder, state, options, threads, min_vertices = sys.argv[1:6]

@@ -12,19 +12,13 @@ threads=${2:-2}
 min_vertices=${3:-500}
 if [[ ${SRWAVE_RD_NO_BUILD:-0} != 1 ]]; then SRWAVE_BUILD_DIR=$build bash scripts/build.sh; fi
 meshes="$build/data-cache/data/meshes"
-codec_state=$(git rev-parse --short HEAD)
-if [[ -n $(git status --porcelain -- src include apps 2>/dev/null) ]]; then
-  codec_state="$codec_state with uncommitted changes in src/, include/ or apps/"
-fi
+source scripts/sweep_common.sh
+codec_state=$(code_state)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for path in "$meshes"/*.off "$meshes"/*.ply "$meshes"/*.stl; do
+samples_with_vertices "$build" "$meshes" "$min_vertices" > "$tmp/samples"
+while read -r path vertices <&3; do
   name=$(basename "$path")
-  # Only a mesh srwave reads (polygon meshes are skipped: no --triangulate).
-  if ! "$build/srwave" info "$path" --json > "$tmp/info.json" 2> /dev/null; then continue; fi
-  vertices=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["vertices"])' \
-    "$tmp/info.json")
-  ((vertices >= min_vertices)) || continue
   echo "remesh: $name ($vertices vertices)" >&2
   if "$build/srwave" remesh "$path" -o "$tmp/sr.ply" --threads "$threads" --json \
     > "$tmp/$name.json" 2> "$tmp/$name.err"; then
@@ -32,7 +26,7 @@ for path in "$meshes"/*.off "$meshes"/*.ply "$meshes"/*.stl; do
   else
     echo "$name|$(tail -1 "$tmp/$name.err")" >> "$tmp/failed"
   fi
-done
+done 3< "$tmp/samples"
 python3 - "$tmp" "$codec_state" "$threads" "$min_vertices" > "$tmp/sweep.md" <<'PY'
 import json, os, sys
 folder, state, threads, min_vertices = sys.argv[1:5]
