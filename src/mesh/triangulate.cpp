@@ -23,16 +23,17 @@ using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 // Polygons of more corners get only CGAL's Delaunay-based searches (each 32-corner search over
 // all triangulations takes well under a millisecond).
 constexpr size_t kMaxCubicSearchCorners = 32;
-// Those searches still cost up to 0.06 s for 256 corners far from a plane, and a file may
+// Those searches still cost 0.05-0.08 s for 256 corners far from a plane, and a file may
 // repeat such faces: the corners of the polygons above kMaxCubicSearchCorners are bounded per
-// file (about 15 s at most; 1000 cylinder caps of 64 corners stay below).
+// file (256 random 256-gons took 16 s; 1000 cylinder caps of 64 corners stay below the bound).
 constexpr uint64_t kMaxLargePolygonCornersPerFile = 1 << 16;
 
 // The triangles of one polygon (corner indices into `positions`, finite and distinct), or
-// empty if CGAL finds none. CGAL sees the corners moved to the centre of their box and scaled
-// into [-1, 1]: the triangulation is the same, and no normal of huge coordinates overflows on the
-// way (corners near 1e155 made GMP trap). Each triangle lists its corners in the polygon's order,
-// which for a triangulation of a disc is the polygon's orientation, planar or not.
+// empty if CGAL finds none. CGAL sees the corners scaled by a power of two, moved to the centre
+// of their box and scaled into [-1, 1]: the triangulation is the same, and no normal of huge
+// coordinates overflows on the way (corners near 1e155 made GMP trap). Each triangle lists its
+// corners in the polygon's order, which for a triangulation of a disc is the polygon's orientation,
+// planar or not.
 std::vector<Tri> triangulate_polygon(std::span<const Vec3d> positions,
                                      std::span<const uint32_t> corners) {
   // First an exact power-of-two scale that brings the largest coordinate near 1 (no rounding;
