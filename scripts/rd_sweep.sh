@@ -18,25 +18,19 @@ source scripts/sweep_common.sh
 codec_state=$(code_state)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-# Samples rd may still refuse (non-manifold) are listed on the page.
-samples_with_vertices "$build" "$meshes" "$min_vertices" > "$tmp/samples"
-while read -r path vertices <&3; do
-  name=$(basename "$path")
-  echo "rd: $name ($vertices vertices)" >&2
+rd_one() {
   # shellcheck disable=SC2086  # the option string is split into words on purpose
-  if "$build/srwave" rd "$path" $options --threads "$threads" -o "$tmp/$name.csv" --json \
-    > "$tmp/$name.json" 2> "$tmp/$name.err"; then
-    echo "$name" >> "$tmp/done"
-  else
-    echo "$name|$(tail -1 "$tmp/$name.err")" >> "$tmp/failed"
-  fi
-done 3< "$tmp/samples"
+  "$build/srwave" rd "$1" $options --threads "$threads" -o "$tmp/$(basename "$1").csv" --json
+}
+# Samples rd may still refuse (non-manifold) are listed on the page.
+sweep_samples "$build" "$meshes" "$min_vertices" "$tmp" rd rd_one
 python3 - "$tmp" "$codec_state" "$options" "$threads" "$min_vertices" > "$tmp/sweep.md" <<'PY'
-import json, os, sys
+import json, sys
 folder, state, options, threads, min_vertices = sys.argv[1:6]
-done = [l.strip() for l in open(f"{folder}/done")] if os.path.exists(f"{folder}/done") else []
-failed = ([l.rstrip("\n").split("|", 1) for l in open(f"{folder}/failed")]
-          if os.path.exists(f"{folder}/failed") else [])
+sys.path.insert(0, "scripts")
+from sweep_page import print_refused, read_runs  # noqa: E402
+
+done, failed = read_runs(folder)
 
 
 def cell(j, bits):
@@ -87,10 +81,7 @@ print(f"Medians: {median(ratios[8])} at 8 bits ({share(ratios[8], 1 / 3)} within
 print("| sample | vertices | SR vertices (base, levels) | floor dB | 8-bit ratio | 10-bit ratio |")
 print("|---|---|---|---|---|---|")
 print("\n".join(rows))
-if failed:
-    print("\nSamples `srwave rd` refused (its message):\n")
-    for name, message in failed:
-        print(f"- {name}: {message}")
+print_refused(failed, "rd")
 PY
 mv "$tmp/sweep.md" docs/rd_sweep.md
 echo "wrote docs/rd_sweep.md" >&2

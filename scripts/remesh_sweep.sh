@@ -16,23 +16,15 @@ source scripts/sweep_common.sh
 codec_state=$(code_state)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-samples_with_vertices "$build" "$meshes" "$min_vertices" > "$tmp/samples"
-while read -r path vertices <&3; do
-  name=$(basename "$path")
-  echo "remesh: $name ($vertices vertices)" >&2
-  if "$build/srwave" remesh "$path" -o "$tmp/sr.ply" --threads "$threads" --json \
-    > "$tmp/$name.json" 2> "$tmp/$name.err"; then
-    echo "$name" >> "$tmp/done"
-  else
-    echo "$name|$(tail -1 "$tmp/$name.err")" >> "$tmp/failed"
-  fi
-done 3< "$tmp/samples"
+remesh_one() { "$build/srwave" remesh "$1" -o "$tmp/sr.ply" --threads "$threads" --json; }
+sweep_samples "$build" "$meshes" "$min_vertices" "$tmp" remesh remesh_one
 python3 - "$tmp" "$codec_state" "$threads" "$min_vertices" > "$tmp/sweep.md" <<'PY'
-import json, os, sys
+import json, sys
 folder, state, threads, min_vertices = sys.argv[1:5]
-done = [l.strip() for l in open(f"{folder}/done")] if os.path.exists(f"{folder}/done") else []
-failed = ([l.rstrip("\n").split("|", 1) for l in open(f"{folder}/failed")]
-          if os.path.exists(f"{folder}/failed") else [])
+sys.path.insert(0, "scripts")
+from sweep_page import print_refused, read_runs  # noqa: E402
+
+done, failed = read_runs(folder)
 def number(x, scale, digits, missing):  # JSON null: an infinite PSNR (an exact remeshing)
     return missing if x is None else f"{scale * x:.{digits}f}"
 
@@ -62,10 +54,7 @@ print("| sample | vertices | base | levels | SR vertices | creases (deg) | flipp
       "| PSNR dB | Hausdorff % | seconds |")
 print("|---|---|---|---|---|---|---|---|---|---|---|")
 print("\n".join(rows))
-if failed:
-    print("\nSamples `srwave remesh` refused (its message):\n")
-    for name, message in failed:
-        print(f"- {name}: {message}")
+print_refused(failed, "remesh")
 PY
 mv "$tmp/sweep.md" docs/remesh_sweep.md
 echo "wrote docs/remesh_sweep.md" >&2

@@ -22,3 +22,20 @@ samples_with_vertices() {
   done
   return 0
 }
+
+# Runs RUN_ONE PATH on every sample of samples_with_vertices BUILD MESHES MIN, announcing each as
+# "LABEL: NAME (N vertices)": its stdout goes to TMP/NAME.json and NAME to TMP/done, or NAME and
+# the last line of its stderr to TMP/failed.
+sweep_samples() {
+  local build=$1 meshes=$2 min=$3 tmp=$4 label=$5 run_one=$6 path vertices name
+  samples_with_vertices "$build" "$meshes" "$min" > "$tmp/samples"
+  while read -r path vertices <&3; do
+    name=$(basename "$path")
+    echo "$label: $name ($vertices vertices)" >&2
+    if "$run_one" "$path" > "$tmp/$name.json" 2> "$tmp/$name.err"; then
+      echo "$name" >> "$tmp/done"
+    else
+      echo "$name|$(tail -1 "$tmp/$name.err")" >> "$tmp/failed"
+    fi
+  done 3< "$tmp/samples"
+}

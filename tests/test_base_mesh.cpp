@@ -40,6 +40,34 @@ Split offsets(const SrMesh& m, const EncodedBase& e, const EncodedBase& draco) {
   return s;
 }
 
+// Every decoded base vertex maps to its own input vertex, below `count`.
+void expect_one_to_one(const EncodedBase& e, size_t count) {
+  std::vector<bool> seen(count, false);
+  for (uint32_t v = 0; v < e.base_positions.size(); ++v) {
+    const uint32_t source = e.source_vertex[v];
+    ASSERT_LT(source, count) << v;
+    EXPECT_FALSE(seen[source]) << v;
+    seen[source] = true;
+  }
+}
+
+// The whole codec on m at `max_bytes`: the file decodes to the encoder's reconstruction.
+Result<EncodedMesh> expect_round_trip(const SrMesh& m, uint64_t max_bytes,
+                                      int clusters = SegmentOptions{}.clusters) {
+  EncodeOptions o;
+  o.max_bytes = max_bytes;
+  o.segment.clusters = clusters;
+  auto e = encode_mesh(m.hierarchy, m.positions, o);
+  EXPECT_TRUE(e.ok()) << e.error().message;
+  if (!e) return e;
+  auto d = decode_mesh(std::span(reinterpret_cast<const uint8_t*>(e->file.data()), e->file.size()));
+  EXPECT_TRUE(d.ok()) << d.error().message;
+  if (d) {
+    EXPECT_EQ(d->positions, e->reconstruction);
+  }
+  return e;
+}
+
 TEST(BaseMesh, NormalRefinementRoundTripsAndRefinesTheNormalOnly) {
   const SrMesh m = bumpy_base();
   const uint32_t v = m.hierarchy.base_vertex_count();
@@ -88,14 +116,9 @@ TEST(BaseMesh, CoincidentVerticesAreMatchedByTheirFaces) {
     auto e = encode_base_mesh(m.hierarchy, m.positions, 12, normal_bits);
     ASSERT_TRUE(e.ok()) << e.error().message;
     // Every decoded base vertex maps to an input vertex at its position, each input vertex once.
-    std::vector<bool> seen(m.positions.size(), false);
-    for (uint32_t v = 0; v < e->base_positions.size(); ++v) {
-      const uint32_t source = e->source_vertex[v];
-      ASSERT_LT(source, 2 * n);
-      EXPECT_FALSE(seen[source]) << v;
-      seen[source] = true;
-      EXPECT_LT(norm(m.positions[source] - e->base_positions[v]), 1e-3) << v;
-    }
+    expect_one_to_one(*e, 2 * n);
+    for (uint32_t v = 0; v < e->base_positions.size(); ++v)
+      EXPECT_LT(norm(m.positions[e->source_vertex[v]] - e->base_positions[v]), 1e-3) << v;
     // And the whole hierarchy maps one to one.
     std::vector<bool> all(m.positions.size(), false);
     for (uint32_t v = 0; v < e->source_vertex.size(); ++v) {
@@ -107,16 +130,9 @@ TEST(BaseMesh, CoincidentVerticesAreMatchedByTheirFaces) {
   // points that share every grid's cell): the file decodes to the encoder's reconstruction.
   testing::add_noise(m.positions, 0.01, 5);
   for (int clusters : {1, 2}) {
-    EncodeOptions o;
-    o.max_bytes = 3000;
-    o.segment.clusters = clusters;
-    auto e = encode_mesh(m.hierarchy, m.positions, o);
-    ASSERT_TRUE(e.ok()) << e.error().message;
+    auto e = expect_round_trip(m, 3000, clusters);
+    ASSERT_TRUE(e.ok());
     EXPECT_LE(e->base_position_bits, 16);  // not raised to 24 for the shared position
-    auto d =
-        decode_mesh(std::span(reinterpret_cast<const uint8_t*>(e->file.data()), e->file.size()));
-    ASSERT_TRUE(d.ok()) << d.error().message;
-    EXPECT_EQ(d->positions, e->reconstruction);
   }
 }
 
@@ -135,12 +151,7 @@ TEST(BaseMesh, PartsOfTiedVerticesAreMatchedByTheirFacesPositions) {
   for (int normal_bits : {0, 3}) {
     auto e = encode_base_mesh(m.hierarchy, m.positions, 12, normal_bits);
     ASSERT_TRUE(e.ok()) << e.error().message;
-    std::vector<bool> seen(m.positions.size(), false);
-    for (uint32_t v = 0; v < e->source_vertex.size(); ++v) {
-      const uint32_t source = e->source_vertex[v];
-      ASSERT_FALSE(seen[source]) << v;
-      seen[source] = true;
-    }
+    expect_one_to_one(*e, soup.positions.size());
     // Each decoded base face is its input face: the same corners, so the same positions.
     const SrHierarchy& d = e->hierarchy;
     for (const Tri& t : d.base_triangles) {
@@ -152,13 +163,7 @@ TEST(BaseMesh, PartsOfTiedVerticesAreMatchedByTheirFacesPositions) {
     }
   }
   testing::add_noise(m.positions, 0.01, 7);
-  EncodeOptions o;
-  o.max_bytes = 2000;
-  auto e = encode_mesh(m.hierarchy, m.positions, o);
-  ASSERT_TRUE(e.ok()) << e.error().message;
-  auto d = decode_mesh(std::span(reinterpret_cast<const uint8_t*>(e->file.data()), e->file.size()));
-  ASSERT_TRUE(d.ok()) << d.error().message;
-  EXPECT_EQ(d->positions, e->reconstruction);
+  EXPECT_TRUE(expect_round_trip(m, 2000).ok());
 }
 
 // Far from the origin a fine grid's step is below float32's resolution, in which Draco decodes
@@ -171,22 +176,11 @@ TEST(BaseMesh, FineGridsFarFromTheOriginMatch) {
     auto e = encode_base_mesh(m.hierarchy, m.positions, bits, 0);
     ASSERT_TRUE(e.ok()) << bits << ": " << e.error().message;
     EXPECT_EQ(e->position_bits, bits);
-    std::vector<bool> seen(v, false);
-    for (uint32_t i = 0; i < v; ++i) {
-      ASSERT_LT(e->source_vertex[i], v);
-      EXPECT_FALSE(seen[e->source_vertex[i]]);
-      seen[e->source_vertex[i]] = true;
-      EXPECT_LT(norm(m.positions[e->source_vertex[i]] - e->base_positions[i]),
-                2e-4);  // float32 at 2000
-    }
+    expect_one_to_one(*e, v);
+    for (uint32_t i = 0; i < v; ++i)  // within float32's resolution at 2000
+      EXPECT_LT(norm(m.positions[e->source_vertex[i]] - e->base_positions[i]), 2e-4);
   }
-  EncodeOptions o;
-  o.max_bytes = 4000;
-  auto e = encode_mesh(m.hierarchy, m.positions, o);
-  ASSERT_TRUE(e.ok()) << e.error().message;
-  auto d = decode_mesh(std::span(reinterpret_cast<const uint8_t*>(e->file.data()), e->file.size()));
-  ASSERT_TRUE(d.ok()) << d.error().message;
-  EXPECT_EQ(d->positions, e->reconstruction);
+  EXPECT_TRUE(expect_round_trip(m, 4000).ok());
 }
 
 TEST(BaseMesh, EveryCutOrDamagedRefinementIsAnError) {

@@ -19,7 +19,8 @@ struct ReadOptions {
   bool triangulate_polygons = false;
 };
 // Polygons of more corners are refused even with triangulate_polygons: CGAL's searches for a
-// polygon far from planar grow fast (4096 corners on a sphere: 20 s and 2.7 GB; 256: 0.06 s).
+// polygon far from planar grow fast (scripts/polygon_stress.py spiral: 4096 corners took 20 s and
+// 2.7 GB with a raised limit; 256, 0.05 s).
 inline constexpr uint32_t kMaxPolygonCorners = 256;
 
 // Reads a mesh, choosing the format by extension (.off .obj .ply .stl, any case).

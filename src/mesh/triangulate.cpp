@@ -23,9 +23,10 @@ using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 // Polygons of more corners get only CGAL's Delaunay-based searches (each 32-corner search over
 // all triangulations takes well under a millisecond).
 constexpr size_t kMaxCubicSearchCorners = 32;
-// Those searches still cost 0.05-0.08 s for 256 corners far from a plane, and a file may
+// Those searches still cost 0.05-0.09 s for 256 corners far from a plane, and a file may
 // repeat such faces: the corners of the polygons above kMaxCubicSearchCorners are bounded per
-// file (256 random 256-gons took 16 s; 1000 cylinder caps of 64 corners stay below the bound).
+// file (256 random 256-gons take 16-17 s, scripts/polygon_stress.py; 1000 cylinder caps of 64
+// corners stay below the bound).
 constexpr uint64_t kMaxLargePolygonCornersPerFile = 1 << 16;
 
 // The triangles of one polygon (corner indices into `positions`, finite and distinct), or

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "segment_internal.h"
 #include "srwave/segment.h"
 #include "srwave/topology.h"
 
@@ -47,13 +48,7 @@ Result<std::vector<uint8_t>> crease_base_edges(const SrHierarchy& h,
   if (h.levels() < 1)
     return make_error(ErrorCode::kNotSemiRegular,
                       "crease patches need at least one level of subdivision above the base mesh");
-  if (positions.size() != h.total_vertex_count())
-    return make_error(ErrorCode::kInvalidMesh,
-                      fmt::format("crease patches: {} positions for a hierarchy of {} vertices",
-                                  positions.size(), h.total_vertex_count()));
-  for (const Vec3d& p : positions)
-    if (!is_finite(p))
-      return make_error(ErrorCode::kInvalidMesh, "crease patches: a position is not finite");
+  SRWAVE_TRY(segment_detail::check_vertex_values(h, positions, 0, "crease patches", "position"));
   auto base = build_connectivity(h.base_triangles, h.base_vertex_count(), "base mesh");
   if (!base) return base.error();
   // Each base edge once: its first halfedge in halfedge order.

@@ -9,6 +9,19 @@
 
 namespace srwave {
 
+Status segment_detail::check_vertex_values(const SrHierarchy& h, std::span<const Vec3d> values,
+                                           uint32_t first, const char* stage, const char* what) {
+  if (values.size() != h.total_vertex_count())
+    return make_error(ErrorCode::kInvalidMesh,
+                      fmt::format("{}: {} {}s for a hierarchy of {} vertices", stage, values.size(),
+                                  what, h.total_vertex_count()));
+  for (size_t v = first; v < values.size(); ++v)
+    if (!is_finite(values[v]))
+      return make_error(ErrorCode::kInvalidMesh,
+                        fmt::format("{}: {} of vertex {} is not finite", stage, what, v));
+  return Ok{};
+}
+
 Result<Segmentation> segment(const SrHierarchy& h, std::span<const Vec3d> coefficients,
                              const SegmentOptions& options) {
   const int finest = h.levels();
@@ -28,14 +41,8 @@ Result<Segmentation> segment(const SrHierarchy& h, std::span<const Vec3d> coeffi
   if (!(options.clamp_sigmas > 0) || options.max_kmeans_iterations < 1)
     return make_error(ErrorCode::kInvalidArgument,
                       "clamp_sigmas must be positive and max_kmeans_iterations at least 1");
-  if (coefficients.size() != h.total_vertex_count())
-    return make_error(ErrorCode::kInvalidMesh,
-                      fmt::format("segmentation: {} coefficients for a hierarchy of {} vertices",
-                                  coefficients.size(), h.total_vertex_count()));
-  for (uint32_t v = h.vertex_count[level]; v < coefficients.size(); ++v)
-    if (!is_finite(coefficients[v]))
-      return make_error(ErrorCode::kInvalidMesh,
-                        fmt::format("segmentation: coefficient of vertex {} is not finite", v));
+  SRWAVE_TRY(segment_detail::check_vertex_values(h, coefficients, h.vertex_count[level],
+                                                 "segmentation", "coefficient"));
   const uint32_t vertices = h.vertex_count[level];
   if (static_cast<uint32_t>(options.clusters) > vertices)
     return make_error(ErrorCode::kInvalidArgument,

@@ -5,10 +5,17 @@
 #include <span>
 #include <vector>
 
+#include "srwave/result.h"
 #include "srwave/segment.h"
 #include "srwave/topology.h"
+#include "srwave/vec3.h"
 
 namespace srwave::segment_detail {
+
+// The entry checks of a per-vertex input of h (`what`, in messages prefixed by `stage`): one
+// value per vertex, finite from vertex `first` on.
+Status check_vertex_values(const SrHierarchy& h, std::span<const Vec3d> values, uint32_t first,
+                           const char* stage, const char* what);
 
 // Undirected edges of a level: edge id of every halfedge, and the edge count.
 struct EdgeIndex {
