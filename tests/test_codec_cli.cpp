@@ -222,6 +222,81 @@ TEST(CodecCli, IrregularInputIsRemeshedFirst) {
   EXPECT_EQ(j["base_vertices"], 100);
 }
 
+// The base search under a byte budget: the codec's SR mesh, then a quarter and a half of its
+// base at one level more; the file is the one nearest the input, the same with any --threads, and
+// what a decoder gives of it measures as the search said. Off, or with an explicit base size:
+// one SR mesh.
+TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
+  const std::string dir = testing::temp_dir(), input = sample_mesh("elephant.off");
+  const std::string srw = dir + "/search.srw";
+  auto enc = run_cli({"encode", input, "-o", srw, "--bpv", "8", "--clusters", "1", "--threads", "2",
+                      "--sr-output", dir + "/search_sr.ply", "--json"});
+  ASSERT_EQ(enc.exit_code, 0) << enc.err;
+  const auto j = nlohmann::json::parse(enc.out);
+  const auto& trials = j["base_search"];
+  // Elephant's quarter-size base stops at the error bound above half the base: no third trial.
+  ASSERT_EQ(trials.size(), 2u) << enc.out;
+  const int levels = trials[0]["levels"];
+  const uint32_t base = trials[0]["base_vertices"];
+  size_t chosen = 0, chosen_count = 0;
+  double best = -1;
+  for (size_t i = 0; i < trials.size(); ++i) {
+    if (i > 0) {
+      EXPECT_EQ(trials[i]["levels"], levels + 1);
+      // The error bound may keep more base vertices than the target, never fewer.
+      EXPECT_GE(trials[i]["base_vertices"].get<uint32_t>(), base / (i == 1 ? 4 : 2));
+    }
+    if (trials[i]["bytes"].is_null()) continue;
+    EXPECT_LE(trials[i]["bytes"].get<double>(), 8.0 * 2775 / 8);
+    if (trials[i]["psnr_input_db"].get<double>() > best) {
+      best = trials[i]["psnr_input_db"];
+      chosen = i;
+    }
+    chosen_count += trials[i]["chosen"].get<bool>();
+  }
+  EXPECT_EQ(chosen_count, 1u);
+  EXPECT_TRUE(trials[chosen]["chosen"].get<bool>());
+  EXPECT_EQ(j["levels"], trials[chosen]["levels"]);
+  EXPECT_EQ(j["base_vertices"], trials[chosen]["base_vertices"]);
+  EXPECT_EQ(j["bytes"], trials[chosen]["bytes"]);
+  // The decoded file, measured as the search measures (200 000 samples a direction).
+  ASSERT_EQ(run_cli({"decode", srw, "-o", dir + "/search.ply"}).exit_code, 0);
+  auto d = run_cli({"distance", input, dir + "/search.ply", "--samples", "200000", "--json"});
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_NEAR(nlohmann::json::parse(d.out)["psnr_db"].get<double>(), best, 0.01);
+  // --sr-output writes the SR mesh that was coded.
+  auto sr = read_mesh(dir + "/search_sr.ply");
+  ASSERT_TRUE(sr.ok());
+  EXPECT_EQ(sr->vertex_count(), j["sr_vertices"].get<size_t>());
+  // The same bytes on one thread.
+  ASSERT_EQ(run_cli({"encode", input, "-o", dir + "/one.srw", "--bpv", "8", "--clusters", "1",
+                     "--threads", "1"})
+                .exit_code,
+            0);
+  EXPECT_EQ(slurp(dir + "/one.srw"), slurp(srw));
+  // Off: the first SR mesh only, the file the search measured as its first trial.
+  auto off = run_cli({"encode", input, "-o", dir + "/off.srw", "--bpv", "8", "--clusters", "1",
+                      "--base-search", "off", "--json"});
+  ASSERT_EQ(off.exit_code, 0) << off.err;
+  const auto k = nlohmann::json::parse(off.out);
+  EXPECT_FALSE(k.contains("base_search"));
+  EXPECT_EQ(k["base_vertices"], base);
+  EXPECT_EQ(k["bytes"], trials[0]["bytes"]);
+  // No budget, or an explicit base size: nothing to search.
+  for (const std::vector<std::string>& extra :
+       {std::vector<std::string>{},
+        std::vector<std::string>{"--bpv", "8", "--base-vertices", "200"}}) {
+    std::vector<std::string> args = {"encode",     input, "-o",    dir + "/plain.srw",
+                                     "--clusters", "1",   "--json"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    auto plain = run_cli(args);
+    ASSERT_EQ(plain.exit_code, 0) << plain.err;
+    EXPECT_FALSE(nlohmann::json::parse(plain.out).contains("base_search"));
+  }
+  EXPECT_EQ(run_cli({"encode", input, "-o", dir + "/x.srw", "--base-search", "maybe"}).exit_code,
+            2);
+}
+
 // A mesh of polygons (CGAL's double torus of quads): refused with a hint, encoded and decoded
 // with --triangulate.
 TEST(CodecCli, PolygonInputWithTriangulate) {

@@ -2,6 +2,8 @@
 // comparison, the plot, usage and data errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -151,6 +153,46 @@ TEST(RdCli, IrregularInputIsRemeshedOnceAndHasAFloor) {
   }
   EXPECT_GT(std::stod(rows[2].at("psnr_input_db")), std::stod(rows[1].at("psnr_input_db")));
   EXPECT_NE(r.out.find("remeshing floor"), std::string::npos);
+}
+
+// With the automatic base size each rate codes the SR mesh of the base search nearest the input
+// (sr_input.h); the floor is the nearest SR mesh's. Off: the first SR mesh at every rate.
+TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
+  const std::string csv = temp_dir() + "/search.csv";
+  for (const std::string search : {"on", "off"}) {
+    const auto r =
+        run_cli({"rd", testing::sample_mesh("elephant.off"), "--bpv", "6,16", "--clusters", "1",
+                 "--samples", "20000", "--base-search", search, "-o", csv, "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    const auto& meshes = j["base_search"];
+    // On: a quarter and a half of the base; elephant's quarter stops at the error bound above
+    // the half, which would give that base again, so the half is not remeshed.
+    ASSERT_EQ(meshes.size(), search == "on" ? 2u : 1u);
+    if (search == "on") {
+      EXPECT_EQ(meshes[1]["levels"].get<int>(), meshes[0]["levels"].get<int>() + 1);
+      EXPECT_GE(2 * meshes[1]["base_vertices"].get<uint32_t>(),
+                meshes[0]["base_vertices"].get<uint32_t>());
+    }
+    EXPECT_EQ(meshes[0]["base_vertices"], j["sr"]["base_vertices"]);
+    double best_floor = -1;
+    for (const auto& m : meshes)
+      best_floor = std::max(best_floor, m["floor_psnr_db"].get<double>());
+    EXPECT_DOUBLE_EQ(j["floor"]["psnr_db"].get<double>(), best_floor);
+    size_t rows = 0;
+    for (const auto& row : j["rows"]) {
+      if (row["codec"] != "srwave") continue;
+      ++rows;
+      const bool listed = std::any_of(meshes.begin(), meshes.end(), [&](const auto& m) {
+        return m["base_vertices"] == row["base_vertices"] && m["levels"] == row["levels"];
+      });
+      EXPECT_TRUE(listed) << row.dump();
+      if (search == "off") {
+        EXPECT_EQ(row["base_vertices"], meshes[0]["base_vertices"]);
+      }
+    }
+    EXPECT_EQ(rows, 2u);
+  }
 }
 
 TEST(RdCli, RemeshFlagRemeshesAnSrInput) {

@@ -37,7 +37,7 @@ int run_encode(const EncodeArgs& a) {
   if (budgets > 1)
     return report_error(
         make_error(ErrorCode::kInvalidArgument, "give at most one of --bpv, --bytes, --psnr"));
-  auto loaded = load_codec_input(a);
+  auto loaded = load_codec_input(a, a.bpv > 0 || a.bytes > 0);
   if (!loaded) return report_error(loaded.error());
   const SrInput* in = &loaded->sr;
   EncodeOptions& o = loaded->encode;
@@ -53,14 +53,18 @@ int run_encode(const EncodeArgs& a) {
         static_cast<uint64_t>(std::floor(a.bpv * double(in->original.vertex_count()) / 8));
   o.target_psnr = a.psnr;
   o.reconstruct = !a.no_psnr;
-  auto encoded = encode_mesh(in->hierarchy, in->positions, o);
-  if (!encoded)
-    return report_error(make_error(encoded.error().code, a.input + ": " + encoded.error().message));
-  if (Status s = write_file_atomically(a.output, encoded->file); !s) return report_error(s.error());
+  auto best = encode_best(*in, o, base_search_metric(a.threads));
+  if (!best)
+    return report_error(make_error(best.error().code, a.input + ": " + best.error().message));
+  if (Status s = write_file_atomically(a.output, best->encoded.file); !s)
+    return report_error(s.error());
   if (!a.sr_output.empty())
-    if (Status s = write_mesh(a.sr_output, finest_mesh(in->hierarchy, in->positions)); !s)
+    if (Status s = write_mesh(a.sr_output, finest_mesh(trial_hierarchy(*in, best->chosen),
+                                                       trial_positions(*in, best->chosen)));
+        !s)
       return report_error(s.error());
-  const EncodedMesh& e = *encoded;
+  const EncodedMesh& e = best->encoded;
+  const bool searched = best->trials.size() > 1;
   const bool measured = !e.reconstruction.empty();
   const double psnr = measured ? vertex_psnr(e.reconstruction, e.sr_positions) : NAN;
   const double bpv = 8.0 * double(e.file.size()) / double(in->original.vertex_count());
@@ -70,6 +74,7 @@ int run_encode(const EncodeArgs& a) {
                   {"vertices", in->original.vertex_count()},
                   {"faces", in->original.face_count()},
                   {"remeshed", in->remeshed}};
+    if (searched) j["base_search"] = trials_json(*best);
     j["output"] = a.output;
     j["bits_per_input_vertex"] = bpv;
     j["psnr_vs_sr_db"] = finite_or_null(psnr);  // null when not measured
@@ -82,6 +87,16 @@ int run_encode(const EncodeArgs& a) {
   fmt::print("{}: {} bytes ({:.3f} bits per input vertex), {} levels, {} SR vertices, {} patches\n",
              a.output, e.file.size(), bpv, e.hierarchy.levels(), e.hierarchy.total_vertex_count(),
              e.patch_count);
+  if (searched) {
+    std::string tried;
+    for (const BestEncoding::Trial& t : best->trials)
+      tried += fmt::format("{}{} base vertices at {} levels {}", tried.empty() ? "" : ", ",
+                           t.base_vertices, t.levels,
+                           t.bytes ? fmt::format("{:.2f} dB", t.psnr_input_db)
+                                   : std::string("(budget below its fixed part)"));
+    fmt::print("base search: {} (PSNR against the input; --base-search off: the first only)\n",
+               tried);
+  }
   fmt::print(
       "parts:   header {} B, base mesh {} B, segmentation {} B, coefficients {} B, "
       "container {} B, {} layers\n",

@@ -50,7 +50,9 @@ struct RdPoint {
   double psnr_sr = kNaN;        // srwave: vertex PSNR against the SR mesh it coded
   double decode_deviation = 0;  // srwave: max |decoded - encoder's reconstruction| / diagonal
   double encode_s = 0, decode_s = 0;
-  bool lifted = false;  // srwave: the transform coded (EncodedMesh::lifted)
+  bool lifted = false;         // srwave: the transform coded (EncodedMesh::lifted)
+  uint32_t base_vertices = 0;  // srwave: the SR mesh coded (the base search's choice)
+  int levels = 0;
 };
 
 // Where srwave's curve reaches the PSNR of one Draco point.
@@ -312,23 +314,26 @@ int run_rd(const RdArgs& a) {
   if (!bpv_list) return report_error(bpv_list.error());
   auto bits_list = parse_list("--draco-bits", a.draco_bits, 1, 24, true);
   if (!bits_list) return report_error(bits_list.error());
-  auto loaded = load_codec_input(a);
+  auto loaded = load_codec_input(a, !bpv_list->empty());
   if (!loaded) return report_error(loaded.error());
   const SrInput* in = &loaded->sr;
   const TriMesh& input = in->original;
   const double vertices = double(input.vertex_count());
-  const TriMesh sr_mesh = finest_mesh(in->hierarchy, in->positions);
+  std::vector<TriMesh> sr_meshes;  // the SR mesh, then the base search's alternatives
+  size_t largest = input.face_count();
+  for (size_t i = 0; i <= in->alternatives.size(); ++i) {
+    sr_meshes.push_back(finest_mesh(trial_hierarchy(*in, i), trial_positions(*in, i)));
+    largest = std::max(largest, sr_meshes.back().face_count());
+  }
 
-  // One sample count for every measurement of the run: the metrics default for the larger of
-  // the input and the SR mesh, at most kLargeOutputSamples.
+  // One sample count for every measurement of the run: the metrics default for the largest of
+  // the input and the SR meshes, at most kLargeOutputSamples.
   DistanceOptions metric;
   metric.threads = a.threads;
   metric.samples = a.samples;
   if (metric.samples == 0)
-    metric.samples = std::min(
-        kLargeOutputSamples,
-        std::max(kMinDefaultSamples,
-                 kDefaultSamplesPerFace * std::max(input.face_count(), sr_mesh.face_count())));
+    metric.samples = std::min(kLargeOutputSamples,
+                              std::max(kMinDefaultSamples, kDefaultSamplesPerFace * largest));
   auto measure = [&](const TriMesh& test, RdPoint& p) -> Status {
     auto d = surface_distance(input, test, metric);
     if (!d)
@@ -338,11 +343,17 @@ int run_rd(const RdArgs& a) {
     p.hausdorff_rel = d->hausdorff_relative;
     return Ok{};
   };
-  auto floor_report = surface_distance(input, sr_mesh, metric);
-  if (!floor_report)
-    return report_error(make_error(floor_report.error().code,
-                                   a.input + ": SR mesh: " + floor_report.error().message));
-  const DistanceReport& floor = *floor_report;
+  // The floor no rate can beat: the SR mesh nearest the input.
+  std::vector<double> floors;
+  DistanceReport floor;
+  for (const TriMesh& sr_mesh : sr_meshes) {
+    auto report = surface_distance(input, sr_mesh, metric);
+    if (!report)
+      return report_error(
+          make_error(report.error().code, a.input + ": SR mesh: " + report.error().message));
+    floors.push_back(report->psnr_db);
+    if (floors.size() == 1 || report->psnr_db > floor.psnr_db) floor = std::move(report.value());
+  }
 
   EncodeOptions o = loaded->encode;
   DecodeOptions decode_options;
@@ -360,19 +371,21 @@ int run_rd(const RdArgs& a) {
     o.max_bytes = rate ? static_cast<uint64_t>(std::floor(*rate * vertices / 8)) : 0;
     if (rate && o.max_bytes == 0) o.max_bytes = 1;
     auto t = Clock::now();
-    auto encoded = encode_mesh(in->hierarchy, in->positions, o);
+    auto best = encode_best(*in, o, base_search_metric(a.threads));  // encode's choice
     p.encode_s = since(t);
-    if (!encoded && encoded.error().code == ErrorCode::kInvalidArgument) {
+    if (!best && best.error().code == ErrorCode::kInvalidArgument) {
       // A budget below the fixed part of the file: that rate has no point.
-      const std::string note = fmt::format("--bpv {}: {}", p.param, encoded.error().message);
+      const std::string note = fmt::format("--bpv {}: {}", p.param, best.error().message);
       if (!a.json) std::fprintf(stderr, "srwave: note: skipped %s\n", note.c_str());
       skipped.push_back(note);
       last_skip = make_error(ErrorCode::kInvalidArgument, a.input + ": " + note);
       continue;
     }
-    if (!encoded)
-      return report_error(
-          make_error(encoded.error().code, a.input + ": " + encoded.error().message));
+    if (!best)
+      return report_error(make_error(best.error().code, a.input + ": " + best.error().message));
+    const EncodedMesh* encoded = &best->encoded;
+    p.base_vertices = encoded->hierarchy.base_vertex_count();
+    p.levels = encoded->hierarchy.levels();
     const std::span<const uint8_t> file(reinterpret_cast<const uint8_t*>(encoded->file.data()),
                                         encoded->file.size());
     t = Clock::now();
@@ -469,10 +482,18 @@ int run_rd(const RdArgs& a) {
         r["psnr_sr_db"] = finite_or_null(p.psnr_sr);
         r["decode_deviation_rel"] = p.decode_deviation;
         r["transform"] = transform_name(p.lifted);
+        r["base_vertices"] = p.base_vertices;
+        r["levels"] = p.levels;
       }
       rows.push_back(std::move(r));
     }
     for (const Match& m : matches) compare.push_back(match_json(m));
+    nlohmann::json search = nlohmann::json::array();  // the SR meshes the rates chose from
+    for (size_t i = 0; i < sr_meshes.size(); ++i)
+      search.push_back({{"base_vertices", trial_hierarchy(*in, i).base_vertex_count()},
+                        {"levels", trial_hierarchy(*in, i).levels()},
+                        {"vertices", trial_hierarchy(*in, i).total_vertex_count()},
+                        {"floor_psnr_db", finite_or_null(floors[i])}});
     nlohmann::json j = {
         {"input",
          {{"path", a.input},
@@ -485,6 +506,7 @@ int run_rd(const RdArgs& a) {
           {"vertices", in->hierarchy.total_vertex_count()}}},
         {"floor",
          {{"psnr_db", finite_or_null(floor.psnr_db)}, {"hausdorff_rel", floor.hausdorff_relative}}},
+        {"base_search", search},
         {"samples", metric.samples},
         {"rows", rows},
         {"skipped", skipped},
@@ -501,10 +523,19 @@ int run_rd(const RdArgs& a) {
   fmt::print("{}: {} vertices; SR mesh {} vertices, {} levels{}\n", a.input, input.vertex_count(),
              in->hierarchy.total_vertex_count(), in->hierarchy.levels(),
              in->remeshed ? fmt::format(" (remeshed in {:.2f} s)", in->seconds_remesh) : "");
+  if (sr_meshes.size() > 1) {
+    std::string tried;
+    for (size_t i = 0; i < sr_meshes.size(); ++i)
+      tried += fmt::format("{}{} base vertices at {} levels (floor {:.2f} dB)", i ? ", " : "",
+                           trial_hierarchy(*in, i).base_vertex_count(),
+                           trial_hierarchy(*in, i).levels(), floors[i]);
+    fmt::print("base search: {}\n", tried);
+  }
   fmt::print(
       "remeshing floor: SR mesh against the input PSNR {:.2f} dB, Hausdorff {:.4f} % of "
-      "the diagonal\n",
-      floor.psnr_db, 100 * floor.hausdorff_relative);
+      "the diagonal{}\n",
+      floor.psnr_db, 100 * floor.hausdorff_relative,
+      sr_meshes.size() > 1 ? " (the nearest one)" : "");
   fmt::print("{:<7} {:>6} {:>9} {:>8} {:>13} {:>10} {:>11} {:>9} {:>9}\n", "codec", "param",
              "bytes", "bpv", "PSNR/input dB", "PSNR/SR dB", "Hausdorff %", "encode s", "decode s");
   for (const RdPoint& p : points)
@@ -518,6 +549,14 @@ int run_rd(const RdArgs& a) {
         chosen +=
             fmt::format("{}{}: {}", chosen.empty() ? "" : ", ", p.param, transform_name(p.lifted));
     fmt::print("transform chosen (--transform auto): {}\n", chosen);
+  }
+  if (sr_meshes.size() > 1) {
+    std::string chosen;
+    for (const RdPoint& p : points)
+      if (p.codec == "srwave")
+        chosen += fmt::format("{}{}: {}/{}", chosen.empty() ? "" : ", ", p.param, p.base_vertices,
+                              p.levels);
+    fmt::print("SR mesh chosen (base vertices/levels; --base-search off: the first): {}\n", chosen);
   }
   for (const Match& m : matches)
     if (!std::isnan(m.target_ratio)) fmt::print("{}\n", match_text(m, floor.psnr_db));

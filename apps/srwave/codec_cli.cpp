@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "srwave/format.h"
@@ -55,14 +56,16 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
   sub->add_option("--levels", a->levels, "remeshing: subdivision levels")
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", a->base_vertices,
-                  "remeshing: base complex vertices [default: as srwave remesh, the smallest of "
-                  "300, 1.41x300, 2x300, ... up to a quarter of the input whose refinement has no "
-                  "flipped face, >= 90 % normal coefficients and a quick PSNR >= 78 dB]")
+                  "remeshing: base complex vertices [default: V / 64 of the input's V vertices "
+                  "(at least 64), doubled up to V / 4 while the base is farther than 1.5 % of the "
+                  "bbox diagonal from an input vertex; under a budget also smaller ones, "
+                  "--base-search]")
       ->check(CLI::Range(4u, 1u << 24));
   sub->add_option("--base-max-error", a->base_max_error,
                   "remeshing: no base collapse may leave an input vertex farther than this from "
                   "the base, in % of the bbox diagonal (keeps thin parts; 0: no bound, unlike "
-                  "srwave remesh, whose automatic base size defaults to 0.5)")
+                  "srwave remesh, whose automatic base size defaults to 0.5, as do the base "
+                  "search's smaller bases)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--creases", a->creases,
@@ -77,13 +80,20 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "auto: SR meshes of at least 3 levels as they are, others remeshed; always; "
                   "never (SR input only)")
       ->capture_default_str();
+  sub->add_option("--base-search", a->base_search,
+                  "under a byte budget (--bpv, --bytes) with the automatic base size and levels: "
+                  "also remesh to a quarter and a half of the base at one level more, code all "
+                  "three and keep the one nearest the input (about 3x the remeshing time); off: "
+                  "the automatic base only")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"on", "off"}));
   add_triangulate_flag(sub, a->read);
   sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
 }
 
-Result<CodecInput> load_codec_input(const CodecArgs& a) {
+Result<CodecInput> load_codec_input(const CodecArgs& a, bool budgeted) {
   auto border = parse_border_rule(a.border);
   if (!border) return border.error();
   auto policy = parse_remesh_policy(a.remesh);
@@ -97,7 +107,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   remesh.crease_angle_degrees = *creases;
   remesh.evaluate = false;
   remesh.threads = a.threads;
-  auto in = load_sr_input(a.input, remesh, *policy, a.read);
+  auto in = load_sr_input(a.input, remesh, *policy, a.read, budgeted && a.base_search == "on");
   if (!in) return in.error();
   CodecInput out{std::move(in.value()), {}};
   EncodeOptions& o = out.encode;
@@ -117,6 +127,71 @@ Result<CodecInput> load_codec_input(const CodecArgs& a) {
   o.threads = a.threads;
   o.reference_vertex_count = static_cast<uint32_t>(out.sr.original.vertex_count());
   return out;
+}
+
+const SrHierarchy& trial_hierarchy(const SrInput& in, size_t index) {
+  return index == 0 ? in.hierarchy : in.alternatives[index - 1].hierarchy;
+}
+
+std::span<const Vec3d> trial_positions(const SrInput& in, size_t index) {
+  return index == 0 ? in.positions : in.alternatives[index - 1].positions;
+}
+
+Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o,
+                                 const DistanceOptions& metric) {
+  BestEncoding best;
+  const size_t count = o.max_bytes > 0 ? 1 + in.alternatives.size() : 1;
+  if (count > 1) o.reconstruct = true;  // what is measured
+  std::optional<Error> first_error;
+  double best_psnr = -INFINITY;
+  for (size_t i = 0; i < count; ++i) {
+    const SrHierarchy& hierarchy = trial_hierarchy(in, i);
+    BestEncoding::Trial trial{hierarchy.base_vertex_count(), hierarchy.levels()};
+    auto encoded = encode_mesh(hierarchy, trial_positions(in, i), o);
+    if (!encoded) {
+      // A budget below this SR mesh's fixed part: another one may fit.
+      if (count == 1 || encoded.error().code != ErrorCode::kInvalidArgument) return encoded.error();
+      if (!first_error) first_error = encoded.error();
+      best.trials.push_back(trial);
+      continue;
+    }
+    trial.bytes = encoded->file.size();
+    if (count > 1) {
+      auto d = surface_distance(in.original,
+                                finest_mesh(encoded->hierarchy, encoded->reconstruction), metric);
+      if (!d) return d.error();
+      trial.psnr_input_db = d->psnr_db;
+    }
+    best.trials.push_back(trial);
+    if (count == 1 || trial.psnr_input_db > best_psnr) {
+      best_psnr = trial.psnr_input_db;
+      best.encoded = std::move(encoded.value());
+      best.chosen = i;
+    }
+  }
+  if (best.encoded.file.empty()) return *first_error;
+  return best;
+}
+
+DistanceOptions base_search_metric(int threads) {
+  DistanceOptions metric;
+  metric.samples = kMinDefaultSamples;
+  metric.threads = threads;
+  metric.sample_vertices = false;  // the maximum is not used
+  return metric;
+}
+
+nlohmann::json trials_json(const BestEncoding& best) {
+  nlohmann::json trials = nlohmann::json::array();
+  for (size_t i = 0; i < best.trials.size(); ++i) {
+    const BestEncoding::Trial& t = best.trials[i];
+    trials.push_back({{"base_vertices", t.base_vertices},
+                      {"levels", t.levels},
+                      {"bytes", t.bytes ? nlohmann::json(t.bytes) : nlohmann::json(nullptr)},
+                      {"psnr_input_db", finite_or_null(t.psnr_input_db)},
+                      {"chosen", i == best.chosen}});
+  }
+  return trials;
 }
 
 nlohmann::json finite_or_null(double x) {

@@ -2,13 +2,16 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "sr_input.h"
 #include "srwave/mesh_codec.h"
+#include "srwave/metrics.h"
 
 namespace srwave::cli {
 
@@ -23,8 +26,9 @@ struct CodecArgs {
   double tangent_weight = EncodeOptions{}.tangent_weight;
   int levels = 0;
   uint32_t base_vertices = 0;
-  double base_max_error = 0;     // percent of the diagonal; 0: no bound
-  std::string creases = "auto";  // parse_crease_angle
+  double base_max_error = 0;       // percent of the diagonal; 0: no bound
+  std::string creases = "auto";    // parse_crease_angle
+  std::string base_search = "on";  // or "off" (the base search, sr_input.h)
   ReadOptions read;
 };
 // Registers IN and the options of CodecArgs on `sub`.
@@ -36,7 +40,36 @@ struct CodecInput {
   SrInput sr;
   EncodeOptions encode;
 };
-Result<CodecInput> load_codec_input(const CodecArgs& a);
+// `budgeted`: the command codes under a byte budget, where the base search applies.
+Result<CodecInput> load_codec_input(const CodecArgs& a, bool budgeted);
+
+// What encode_best coded: the file and each SR mesh tried.
+struct BestEncoding {
+  struct Trial {
+    uint32_t base_vertices = 0;
+    int levels = 0;
+    uint64_t bytes = 0;          // 0: the budget is below this SR mesh's fixed part
+    double psnr_input_db = NAN;  // of the encoder's reconstruction; NaN: not measured
+  };
+  EncodedMesh encoded;
+  std::vector<Trial> trials;  // the SR mesh of `in` first, then its alternatives
+  size_t chosen = 0;          // index into trials (trial_hierarchy, trial_positions)
+};
+// Encodes the SR mesh of `in` with `o`. When `in` has alternatives (the base search) and `o`
+// has a byte budget, encodes each of them too and keeps the file whose reconstruction comes
+// nearest the input (the larger PSNR of the symmetric surface distance with `metric`, which
+// depends on the meshes, the sample count and the seed only, so the choice does not depend on
+// the threads; a tie keeps the earlier). An SR mesh whose fixed part exceeds the budget drops
+// out; when all do, the first one's error is returned.
+Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const DistanceOptions& metric);
+// The measure encode and rd choose with: kMinDefaultSamples area samples a direction (the
+// choice needs no more: within 1 % of the converged RMS, docs/metrics.md).
+DistanceOptions base_search_metric(int threads);
+// The SR mesh of trial `index` (0: in.hierarchy and in.positions, then the alternatives).
+const SrHierarchy& trial_hierarchy(const SrInput& in, size_t index);
+std::span<const Vec3d> trial_positions(const SrInput& in, size_t index);
+// The JSON of the trials ("base_search": one object per SR mesh tried, "chosen": true on one).
+nlohmann::json trials_json(const BestEncoding& best);
 
 // JSON null for NaN and infinities (JSON has no such numbers).
 nlohmann::json finite_or_null(double x);

@@ -68,7 +68,7 @@ CLI::Validator crease_angle_validator() {
 }
 
 Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, RemeshPolicy policy,
-                              const ReadOptions& read) {
+                              const ReadOptions& read, bool base_search) {
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -106,19 +106,40 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
                                   topology.misoriented_edges));
   if (!options.progress) options.progress = terminal_progress("remesh: ");
   t = Clock::now();
+  const bool search = base_search && options.base_vertices == 0 && options.levels == 0;
   if (options.base_vertices == 0) {
     auto base = codec_base_vertices(in.original, options, path);
     if (!base) return base.error();
     options.base_vertices = *base;
   }
   auto remeshed = remesh(in.original, options, path);
-  clear_progress();
-  if (!remeshed) return remeshed.error();
-  in.seconds_remesh = since(t);
+  if (!remeshed) {
+    clear_progress();
+    return remeshed.error();
+  }
   in.hierarchy = std::move(remeshed->hierarchy);
   in.positions = std::move(remeshed->positions);
   in.remeshed = true;
   in.crease_angle_degrees = remeshed->report.crease_angle_degrees;
+  const int levels = in.hierarchy.levels();
+  uint32_t previous = 0;  // the base of the last alternative (0: none yet)
+  for (uint32_t divisor : kSearchBaseDivisors) {
+    if (!search || levels + 1 > kMaxLevels || options.base_vertices / divisor < 16) break;
+    // The collapses run in one order whatever the target, so when the error bound stopped the
+    // smaller target's base at or above this target, this target would give that base again.
+    if (previous >= options.base_vertices / divisor) continue;
+    RemeshOptions smaller = options;
+    smaller.base_vertices = options.base_vertices / divisor;
+    smaller.levels = levels + 1;
+    if (smaller.base_max_error <= 0) smaller.base_max_error = kSearchBaseMaxError;
+    // A remeshing that fails (say, a base too small for the input's genus) only drops out.
+    if (auto other = remesh(in.original, smaller, path)) {
+      previous = other->hierarchy.base_vertex_count();
+      in.alternatives.push_back({std::move(other->hierarchy), std::move(other->positions)});
+    }
+  }
+  clear_progress();
+  in.seconds_remesh = since(t);
   return in;
 }
 

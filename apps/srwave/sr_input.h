@@ -12,13 +12,22 @@
 
 namespace srwave::cli {
 
-struct SrInput {
-  TriMesh original;  // the file as read
+// One SR mesh the codec may code: the input as it is, or a remeshing of it.
+struct SrMesh {
   SrHierarchy hierarchy;
   std::vector<Vec3d> positions;  // hierarchy order
+};
+
+struct SrInput {
+  TriMesh original;       // the file as read
+  SrHierarchy hierarchy;  // the SR mesh: the input as it is, or remeshed with the codec's base
+  std::vector<Vec3d> positions;  // hierarchy order
+  // The base search's other remeshings (smaller bases at one level more), coded instead of the
+  // SR mesh above when one of them comes nearer the input under the byte budget (encode_best).
+  std::vector<SrMesh> alternatives;
   bool remeshed = false;
   double crease_angle_degrees = 0;  // the remeshing's creases (after its automatic choice)
-  double seconds_read = 0, seconds_detect = 0, seconds_remesh = 0;
+  double seconds_read = 0, seconds_detect = 0, seconds_remesh = 0;  // remesh: all remeshings
 };
 
 // The base size the codec asks the remesher for when the user gives none. Every base vertex
@@ -47,10 +56,24 @@ Result<double> parse_crease_angle(const std::string& text);
 // The same as a CLI11 check (a usage error, exit 2).
 CLI::Validator crease_angle_validator();
 
+// The base search: under a byte budget the codec's base size (codec_base_vertices, chosen for a
+// remeshing of >= 78 dB) is often larger than the rate can afford, the bytes it takes starve the
+// details. So the input is also remeshed to a quarter and to a half of that base at one level
+// more (the same SR size and twice it), both with the error bound kSearchBaseMaxError unless the
+// user gave one (it keeps the thin parts that a small base would give away), and the codec keeps
+// the one that comes nearest the input. Measured on 15 CGAL samples (`srwave rd`, default
+// options, ratio to Draco's bytes at its 8-bit PSNR): camel 0.610 -> 0.298 (a quarter), homer
+// 0.462 -> 0.345 (a quarter; 10 bits 0.695 -> 0.630 with a half), triceratops 0.653 -> 0.477;
+// docs/codec.md, "Base search".
+inline constexpr double kSearchBaseMaxError = 0.005;  // of the bbox diagonal
+inline constexpr uint32_t kSearchBaseDivisors[] = {4, 2};
+
 // Reads `path`; SR meshes are used as they are, others remeshed with `options` (base size
-// codec_base_vertices when 0; a progress bar on a terminal), as `policy` says.
+// codec_base_vertices when 0; a progress bar on a terminal), as `policy` says. With
+// `base_search`, and when `options` leave the base size and the levels automatic, also the
+// alternatives of the base search (a remeshing that fails is left out).
 Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options,
                               RemeshPolicy policy = RemeshPolicy::kAuto,
-                              const ReadOptions& read = {});
+                              const ReadOptions& read = {}, bool base_search = false);
 
 }  // namespace srwave::cli
