@@ -247,7 +247,7 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
       EXPECT_GE(trials[i]["base_vertices"].get<uint32_t>(), base / (i == 1 ? 4 : 2));
     }
     if (trials[i]["bytes"].is_null()) continue;
-    EXPECT_LE(trials[i]["bytes"].get<double>(), 8.0 * 2775 / 8);
+    EXPECT_LE(trials[i]["bytes"].get<double>(), j["input"]["vertices"].get<double>());  // 8 bpv
     if (trials[i]["psnr_input_db"].get<double>() > best) {
       best = trials[i]["psnr_input_db"];
       chosen = i;
@@ -295,6 +295,29 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
   }
   EXPECT_EQ(run_cli({"encode", input, "-o", dir + "/x.srw", "--base-search", "maybe"}).exit_code,
             2);
+  // A budget below the codec's fixed part that a smaller base fits: the search codes it, off
+  // refuses it; below every fixed part, the message names the smallest one (the smaller base's).
+  const std::string fixed = "bytes of the header, base mesh and segmentation";
+  const auto fits = run_cli(
+      {"encode", input, "-o", dir + "/fits.srw", "--bytes", "1300", "--clusters", "1", "--json"});
+  ASSERT_EQ(fits.exit_code, 0) << fits.err;
+  const auto f = nlohmann::json::parse(fits.out);
+  EXPECT_TRUE(f["base_search"][0]["bytes"].is_null());
+  EXPECT_NE(f["base_search"][0]["refused"].get<std::string>().find(fixed), std::string::npos);
+  EXPECT_EQ(f["base_vertices"], trials[1]["base_vertices"]);
+  EXPECT_LE(f["bytes"].get<int>(), 1300);
+  const auto refused = run_cli({"encode", input, "-o", dir + "/fits.srw", "--bytes", "1300",
+                                "--clusters", "1", "--base-search", "off"});
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  const auto smallest = [&](const std::string& err) {
+    const size_t end = err.find(" " + fixed), begin = err.rfind(' ', end - 1);
+    return end == std::string::npos ? -1 : std::stoi(err.substr(begin + 1, end - begin - 1));
+  };
+  const auto none =
+      run_cli({"encode", input, "-o", dir + "/none.srw", "--bytes", "600", "--clusters", "1"});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_GT(smallest(none.err), 600) << none.err;
+  EXPECT_LT(smallest(none.err), smallest(refused.err)) << none.err << refused.err;
 }
 
 // A mesh of polygons (CGAL's double torus of quads): refused with a hint, encoded and decoded

@@ -1,6 +1,7 @@
 // srwave encode IN -o OUT.srw [--bpv B | --bytes N | --psnr DB] [--border ...] [--no-psnr] [--json]
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -48,12 +49,15 @@ int run_encode(const EncodeArgs& a) {
   o.layers = a.layers;
   o.rd_table = !a.no_table;
   o.max_bytes = a.bytes;
-  if (a.bpv > 0)
-    o.max_bytes =
-        static_cast<uint64_t>(std::floor(a.bpv * double(in->original.vertex_count()) / 8));
+  if (a.bpv > 0)  // at least 1 byte, as in srwave rd: a budget, however small
+    o.max_bytes = std::max<uint64_t>(
+        1, static_cast<uint64_t>(std::floor(a.bpv * double(in->original.vertex_count()) / 8)));
   o.target_psnr = a.psnr;
   o.reconstruct = !a.no_psnr;
+  const auto started = std::chrono::steady_clock::now();
   auto best = encode_best(*in, o, base_search_metric(a.threads));
+  const double seconds_coding =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   if (!best)
     return report_error(make_error(best.error().code, a.input + ": " + best.error().message));
   if (Status s = write_file_atomically(a.output, best->encoded.file); !s)
@@ -65,7 +69,8 @@ int run_encode(const EncodeArgs& a) {
       return report_error(s.error());
   const EncodedMesh& e = best->encoded;
   const bool searched = best->trials.size() > 1;
-  const bool measured = !e.reconstruction.empty();
+  // The base search reconstructs every file it measures; --no-psnr still reports no PSNR.
+  const bool measured = !a.no_psnr && !e.reconstruction.empty();
   const double psnr = measured ? vertex_psnr(e.reconstruction, e.sr_positions) : NAN;
   const double bpv = 8.0 * double(e.file.size()) / double(in->original.vertex_count());
   if (a.json) {
@@ -81,6 +86,7 @@ int run_encode(const EncodeArgs& a) {
     j["seconds"]["read"] = in->seconds_read;
     j["seconds"]["detect"] = in->seconds_detect;
     j["seconds"]["remesh"] = in->seconds_remesh;
+    if (searched) j["seconds"]["base_search"] = seconds_coding;  // every SR mesh coded, measured
     fmt::print("{}\n", j.dump(2));
     return kExitOk;
   }
@@ -89,11 +95,14 @@ int run_encode(const EncodeArgs& a) {
              e.patch_count);
   if (searched) {
     std::string tried;
-    for (const BestEncoding::Trial& t : best->trials)
-      tried += fmt::format("{}{} base vertices at {} levels {}", tried.empty() ? "" : ", ",
-                           t.base_vertices, t.levels,
-                           t.bytes ? fmt::format("{:.2f} dB", t.psnr_input_db)
-                                   : std::string("(budget below its fixed part)"));
+    for (size_t i = 0; i < best->trials.size(); ++i) {
+      const BestEncoding::Trial& t = best->trials[i];
+      tried += fmt::format("{}{} base vertices at {} levels {}{}", i ? ", " : "", t.base_vertices,
+                           t.levels,
+                           t.refused.empty() ? fmt::format("{:.2f} dB", t.psnr_input_db)
+                                             : "(not coded: " + t.refused + ")",
+                           i == best->chosen ? " (kept)" : "");
+    }
     fmt::print("base search: {} (PSNR against the input; --base-search off: the first only)\n",
                tried);
   }
@@ -112,16 +121,20 @@ int run_encode(const EncodeArgs& a) {
       border_rule_name(o.border), e.tangent_weight, e.base_position_bits,
       e.base_normal_bits ? fmt::format(", normals refined by {} bits", e.base_normal_bits) : "");
   if (measured)
-    fmt::print(
-        "quality: PSNR {:.2f} dB against the SR mesh{}\n", psnr,
-        in->remeshed ? " (remeshed input: see `srwave rd` for the error against the input)" : "");
+    fmt::print("quality: PSNR {:.2f} dB against the SR mesh{}\n", psnr,
+               searched       ? fmt::format(", {:.2f} dB against the input",
+                                            best->trials[best->chosen].psnr_input_db)
+               : in->remeshed ? " (remeshed input: see `srwave rd` for the error against the input)"
+                              : "");
   else
     fmt::print("quality: not measured (--no-psnr)\n");
   fmt::print(
       "seconds: {}base {:.3f}, segment {:.3f}, analyze {:.3f}, entropy {:.3f}, allocate "
-      "{:.3f}, encode total {:.3f}\n",
+      "{:.3f}, encode total {:.3f}{}\n",
       in->remeshed ? fmt::format("remesh {:.3f}, ", in->seconds_remesh) : "", e.seconds.base,
-      e.seconds.segment, e.seconds.analyze, e.seconds.entropy, e.seconds.allocate, e.seconds.total);
+      e.seconds.segment, e.seconds.analyze, e.seconds.entropy, e.seconds.allocate, e.seconds.total,
+      searched ? fmt::format(" (the base search's codings and measures: {:.3f})", seconds_coding)
+               : "");
   return kExitOk;
 }
 
@@ -150,7 +163,8 @@ void add_encode_command(CLI::App& app, CommandList& commands) {
                   "fine, to reuse it");
   sub->add_flag("--no-rd-table", a->no_table, "omit the table of estimated distortions");
   sub->add_flag("--no-psnr", a->no_psnr,
-                "do not reconstruct the mesh to report its PSNR (the same file, encoded faster)");
+                "do not reconstruct the mesh to report its PSNR (the same file, encoded faster; "
+                "the base search still reconstructs the files it compares)");
   sub->add_flag("--json", a->json, "print the report as JSON");
   commands.push_back({sub, [a] { return run_encode(*a); }});
 }

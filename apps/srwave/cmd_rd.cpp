@@ -314,7 +314,7 @@ int run_rd(const RdArgs& a) {
   if (!bpv_list) return report_error(bpv_list.error());
   auto bits_list = parse_list("--draco-bits", a.draco_bits, 1, 24, true);
   if (!bits_list) return report_error(bits_list.error());
-  auto loaded = load_codec_input(a, !bpv_list->empty());
+  auto loaded = load_codec_input(a, /*budgeted=*/true);  // --bpv holds at least one rate
   if (!loaded) return report_error(loaded.error());
   const SrInput* in = &loaded->sr;
   const TriMesh& input = in->original;
@@ -355,6 +355,15 @@ int run_rd(const RdArgs& a) {
     if (floors.size() == 1 || report->psnr_db > floor.psnr_db) floor = std::move(report.value());
   }
 
+  // The base search measures against the input at every rate: its index once (its choice is
+  // encode's, with base_search_metric).
+  std::optional<SurfaceIndex> input_index;
+  if (!in->alternatives.empty()) {
+    auto index = SurfaceIndex::build(input, "input");
+    if (!index)
+      return report_error(make_error(index.error().code, a.input + ": " + index.error().message));
+    input_index.emplace(std::move(index.value()));
+  }
   EncodeOptions o = loaded->encode;
   DecodeOptions decode_options;
   decode_options.threads = a.threads;
@@ -371,7 +380,8 @@ int run_rd(const RdArgs& a) {
     o.max_bytes = rate ? static_cast<uint64_t>(std::floor(*rate * vertices / 8)) : 0;
     if (rate && o.max_bytes == 0) o.max_bytes = 1;
     auto t = Clock::now();
-    auto best = encode_best(*in, o, base_search_metric(a.threads));  // encode's choice
+    auto best =
+        encode_best(*in, o, base_search_metric(a.threads), input_index ? &*input_index : nullptr);
     p.encode_s = since(t);
     if (!best && best.error().code == ErrorCode::kInvalidArgument) {
       // A budget below the fixed part of the file: that rate has no point.

@@ -57,15 +57,15 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
       ->check(CLI::Range(1, kMaxLevels));
   sub->add_option("--base-vertices", a->base_vertices,
                   "remeshing: base complex vertices [default: V / 64 of the input's V vertices "
-                  "(at least 64), doubled up to V / 4 while the base is farther than 1.5 % of the "
-                  "bbox diagonal from an input vertex; under a budget also smaller ones, "
-                  "--base-search]")
+                  "(at least 64, at most V / 4), doubled up to V / 4 while the base is farther "
+                  "than 1.5 % of the bbox diagonal from an input vertex; under a budget also "
+                  "smaller ones, --base-search]")
       ->check(CLI::Range(4u, 1u << 24));
   sub->add_option("--base-max-error", a->base_max_error,
                   "remeshing: no base collapse may leave an input vertex farther than this from "
                   "the base, in % of the bbox diagonal (keeps thin parts; 0: no bound, unlike "
-                  "srwave remesh, whose automatic base size defaults to 0.5, as do the base "
-                  "search's smaller bases)")
+                  "srwave remesh, whose automatic base size defaults to 0.5; the base search's "
+                  "smaller bases take 0.5 unless this is given)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--creases", a->creases,
@@ -81,10 +81,10 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "never (SR input only)")
       ->capture_default_str();
   sub->add_option("--base-search", a->base_search,
-                  "under a byte budget (--bpv, --bytes) with the automatic base size and levels: "
-                  "also remesh to a quarter and a half of the base at one level more, code all "
-                  "three and keep the one nearest the input (about 3x the remeshing time); off: "
-                  "the automatic base only")
+                  "under a byte budget with the automatic base size and levels: also remesh to "
+                  "a quarter and a half of the base at one level more, code each SR mesh and "
+                  "keep the file nearest the input (2-3x the remeshing time); off: the "
+                  "automatic base only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
   add_triangulate_flag(sub, a->read);
@@ -137,39 +137,74 @@ std::span<const Vec3d> trial_positions(const SrInput& in, size_t index) {
   return index == 0 ? in.positions : in.alternatives[index - 1].positions;
 }
 
-Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o,
-                                 const DistanceOptions& metric) {
+Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const DistanceOptions& metric,
+                                 const SurfaceIndex* input_index) {
   BestEncoding best;
   const size_t count = o.max_bytes > 0 ? 1 + in.alternatives.size() : 1;
-  if (count > 1) o.reconstruct = true;  // what is measured
-  std::optional<Error> first_error;
+  if (count == 1) {
+    auto encoded = encode_mesh(in.hierarchy, in.positions, o);
+    if (!encoded) return encoded.error();
+    BestEncoding::Trial trial;
+    trial.base_vertices = in.hierarchy.base_vertex_count();
+    trial.levels = in.hierarchy.levels();
+    trial.bytes = encoded->file.size();
+    best.trials.push_back(std::move(trial));
+    best.encoded = std::move(encoded.value());
+    return best;
+  }
+  o.reconstruct = true;  // what is measured
+  std::optional<SurfaceIndex> own_index;
+  if (!input_index) {
+    auto built = SurfaceIndex::build(in.original, "input");
+    if (!built) return built.error();
+    own_index.emplace(std::move(built.value()));
+    input_index = &*own_index;
+  }
+  std::optional<Error> over_budget;  // of the smallest base whose fixed part is over the budget
+  uint32_t over_budget_base = UINT32_MAX;
+  bool chosen = false;
   double best_psnr = -INFINITY;
   for (size_t i = 0; i < count; ++i) {
     const SrHierarchy& hierarchy = trial_hierarchy(in, i);
-    BestEncoding::Trial trial{hierarchy.base_vertex_count(), hierarchy.levels()};
+    BestEncoding::Trial trial;
+    trial.base_vertices = hierarchy.base_vertex_count();
+    trial.levels = hierarchy.levels();
     auto encoded = encode_mesh(hierarchy, trial_positions(in, i), o);
     if (!encoded) {
-      // A budget below this SR mesh's fixed part: another one may fit.
-      if (count == 1 || encoded.error().code != ErrorCode::kInvalidArgument) return encoded.error();
-      if (!first_error) first_error = encoded.error();
-      best.trials.push_back(trial);
+      // A budget below this SR mesh's fixed part (another one may fit), or an alternative the
+      // encoder refuses: the others still count. The codec's own SR mesh must code.
+      const bool budget = encoded.error().code == ErrorCode::kInvalidArgument;
+      if (i == 0 && !budget) return encoded.error();
+      if (budget && trial.base_vertices < over_budget_base) {
+        over_budget = encoded.error();
+        over_budget_base = trial.base_vertices;
+      }
+      trial.refused = encoded.error().message;
+      best.trials.push_back(std::move(trial));
       continue;
     }
     trial.bytes = encoded->file.size();
-    if (count > 1) {
-      auto d = surface_distance(in.original,
-                                finest_mesh(encoded->hierarchy, encoded->reconstruction), metric);
-      if (!d) return d.error();
+    const TriMesh reconstruction = finest_mesh(encoded->hierarchy, encoded->reconstruction);
+    auto index = SurfaceIndex::build(reconstruction, "reconstruction");
+    Result<DistanceReport> d =
+        index ? surface_distance(in.original, *input_index, reconstruction, *index, metric)
+              : Result<DistanceReport>(index.error());
+    // Unmeasured (it cannot happen to a mesh the encoder accepted): kept only if nothing else is.
+    if (d)
       trial.psnr_input_db = d->psnr_db;
-    }
-    best.trials.push_back(trial);
-    if (count == 1 || trial.psnr_input_db > best_psnr) {
-      best_psnr = trial.psnr_input_db;
+    else
+      trial.refused = d.error().message;
+    const double psnr = d ? d->psnr_db : -INFINITY;
+    best.trials.push_back(std::move(trial));
+    if (!chosen || psnr > best_psnr) {
+      chosen = true;
+      best_psnr = psnr;
       best.encoded = std::move(encoded.value());
       best.chosen = i;
     }
   }
-  if (best.encoded.file.empty()) return *first_error;
+  // Every SR mesh over the budget: the smallest fixed part is the one to beat.
+  if (!chosen) return *over_budget;
   return best;
 }
 
@@ -185,11 +220,13 @@ nlohmann::json trials_json(const BestEncoding& best) {
   nlohmann::json trials = nlohmann::json::array();
   for (size_t i = 0; i < best.trials.size(); ++i) {
     const BestEncoding::Trial& t = best.trials[i];
-    trials.push_back({{"base_vertices", t.base_vertices},
-                      {"levels", t.levels},
-                      {"bytes", t.bytes ? nlohmann::json(t.bytes) : nlohmann::json(nullptr)},
-                      {"psnr_input_db", finite_or_null(t.psnr_input_db)},
-                      {"chosen", i == best.chosen}});
+    nlohmann::json j = {{"base_vertices", t.base_vertices},
+                        {"levels", t.levels},
+                        {"bytes", t.bytes ? nlohmann::json(t.bytes) : nlohmann::json(nullptr)},
+                        {"psnr_input_db", finite_or_null(t.psnr_input_db)},
+                        {"chosen", i == best.chosen}};
+    if (!t.refused.empty()) j["refused"] = t.refused;
+    trials.push_back(std::move(j));
   }
   return trials;
 }

@@ -48,8 +48,9 @@ struct BestEncoding {
   struct Trial {
     uint32_t base_vertices = 0;
     int levels = 0;
-    uint64_t bytes = 0;          // 0: the budget is below this SR mesh's fixed part
+    uint64_t bytes = 0;          // 0: not coded (refused says why)
     double psnr_input_db = NAN;  // of the encoder's reconstruction; NaN: not measured
+    std::string refused;         // the encoder's message (say, the budget is below the fixed part)
   };
   EncodedMesh encoded;
   std::vector<Trial> trials;  // the SR mesh of `in` first, then its alternatives
@@ -57,13 +58,20 @@ struct BestEncoding {
 };
 // Encodes the SR mesh of `in` with `o`. When `in` has alternatives (the base search) and `o`
 // has a byte budget, encodes each of them too and keeps the file whose reconstruction comes
-// nearest the input (the larger PSNR of the symmetric surface distance with `metric`, which
+// nearest the input: the larger PSNR of the symmetric surface distance with `metric`, which
 // depends on the meshes, the sample count and the seed only, so the choice does not depend on
-// the threads; a tie keeps the earlier). An SR mesh whose fixed part exceeds the budget drops
-// out; when all do, the first one's error is returned.
-Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const DistanceOptions& metric);
-// The measure encode and rd choose with: kMinDefaultSamples area samples a direction (the
-// choice needs no more: within 1 % of the converged RMS, docs/metrics.md).
+// the threads; a tie keeps the earlier. `input_index`: the input's SurfaceIndex, if the caller
+// has it (else built here). An SR mesh whose fixed part exceeds the budget, or an alternative
+// the encoder refuses, drops out (Trial::refused); when every one is over the budget, the error
+// is that of the smallest base (the smallest fixed part); any other error of the first SR mesh
+// is returned as it is.
+Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const DistanceOptions& metric,
+                                 const SurfaceIndex* input_index = nullptr);
+// The measure encode and rd choose with: kMinDefaultSamples area samples a direction. On the
+// SR meshes searched (100 k - 1 M faces) that is 0.2-2 samples a face; at 0.5 a face the RMS of
+// a seed was within 1.6 % (0.14 dB) of its converged value (docs/metrics.md, "Default N"). Two
+// files closer than that are about as good as each other; the default density (10 a face)
+// would multiply the search's time.
 DistanceOptions base_search_metric(int threads);
 // The SR mesh of trial `index` (0: in.hierarchy and in.positions, then the alternatives).
 const SrHierarchy& trial_hierarchy(const SrInput& in, size_t index);

@@ -124,14 +124,15 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
   const int levels = in.hierarchy.levels();
   uint32_t previous = 0;  // the base of the last alternative (0: none yet)
   for (uint32_t divisor : kSearchBaseDivisors) {
-    if (!search || levels + 1 > kMaxLevels || options.base_vertices / divisor < 16) break;
+    if (!search || levels + 1 > kMaxLevels) break;
+    if (options.base_vertices / divisor < kMinSearchBaseVertices) continue;
     // The collapses run in one order whatever the target, so when the error bound stopped the
     // smaller target's base at or above this target, this target would give that base again.
     if (previous >= options.base_vertices / divisor) continue;
     RemeshOptions smaller = options;
     smaller.base_vertices = options.base_vertices / divisor;
     smaller.levels = levels + 1;
-    if (smaller.base_max_error <= 0) smaller.base_max_error = kSearchBaseMaxError;
+    if (smaller.base_max_error <= 0) smaller.base_max_error = kDefaultBaseMaxError;
     // A remeshing that fails (say, a base too small for the input's genus) only drops out.
     if (auto other = remesh(in.original, smaller, path)) {
       previous = other->hierarchy.base_vertex_count();

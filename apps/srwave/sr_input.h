@@ -56,17 +56,20 @@ Result<double> parse_crease_angle(const std::string& text);
 // The same as a CLI11 check (a usage error, exit 2).
 CLI::Validator crease_angle_validator();
 
-// The base search: under a byte budget the codec's base size (codec_base_vertices, chosen for a
-// remeshing of >= 78 dB) is often larger than the rate can afford, the bytes it takes starve the
-// details. So the input is also remeshed to a quarter and to a half of that base at one level
-// more (the same SR size and twice it), both with the error bound kSearchBaseMaxError unless the
-// user gave one (it keeps the thin parts that a small base would give away), and the codec keeps
-// the one that comes nearest the input. Measured on 15 CGAL samples (`srwave rd`, default
-// options, ratio to Draco's bytes at its 8-bit PSNR): camel 0.610 -> 0.298 (a quarter), homer
-// 0.462 -> 0.345 (a quarter; 10 bits 0.695 -> 0.630 with a half), triceratops 0.653 -> 0.477;
-// docs/codec.md, "Base search".
-inline constexpr double kSearchBaseMaxError = 0.005;  // of the bbox diagonal
+// The base search: under a byte budget the codec's base size (codec_base_vertices, sized so that
+// the base stays within kCodecBaseTolerance of the input) is often larger than the rate can
+// afford: the bytes it takes starve the details. So the input is also remeshed to a quarter and to
+// a half of that base at one level more (the same SR size and twice it), both with the
+// remesher's error bound kDefaultBaseMaxError unless the user gave one (it keeps the thin parts
+// that a small base would give away), and the codec keeps the file that comes nearest the input
+// (encode_best in codec_cli.h). Measured with `srwave rd` and the default options (ratio to
+// Draco's bytes at its 8- / 10-bit PSNR): camel 0.610 / 0.764 -> 0.298 / 0.722, homer 0.462 /
+// 0.695 -> 0.334 / 0.630; docs/codec.md, encoder step 1, and docs/rd_sweep.md.
+// Ascending targets: the skip rule in load_sr_input needs the smaller target first.
 inline constexpr uint32_t kSearchBaseDivisors[] = {4, 2};
+// Smaller bases are not tried: only inputs of under 256 vertices (whose codec base is V / 4 <
+// 64) get such targets, and so coarse a base no longer carries their shape.
+inline constexpr uint32_t kMinSearchBaseVertices = 16;
 
 // Reads `path`; SR meshes are used as they are, others remeshed with `options` (base size
 // codec_base_vertices when 0; a progress bar on a terminal), as `policy` says. With
