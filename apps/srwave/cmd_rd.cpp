@@ -354,6 +354,8 @@ int run_rd(const RdArgs& a) {
     floors.push_back(report->psnr_db);
     if (floors.size() == 1 || report->psnr_db > floor.psnr_db) floor = std::move(report.value());
   }
+  const size_t sr_count = sr_meshes.size();
+  sr_meshes.clear();  // only the floors needed them
 
   // The base search measures against the input at every rate: its index once (its choice is
   // encode's, with base_search_metric).
@@ -499,7 +501,7 @@ int run_rd(const RdArgs& a) {
     }
     for (const Match& m : matches) compare.push_back(match_json(m));
     nlohmann::json search = nlohmann::json::array();  // the SR meshes the rates chose from
-    for (size_t i = 0; i < sr_meshes.size(); ++i)
+    for (size_t i = 0; i < sr_count; ++i)
       search.push_back({{"base_vertices", trial_hierarchy(*in, i).base_vertex_count()},
                         {"levels", trial_hierarchy(*in, i).levels()},
                         {"vertices", trial_hierarchy(*in, i).total_vertex_count()},
@@ -533,9 +535,9 @@ int run_rd(const RdArgs& a) {
   fmt::print("{}: {} vertices; SR mesh {} vertices, {} levels{}\n", a.input, input.vertex_count(),
              in->hierarchy.total_vertex_count(), in->hierarchy.levels(),
              in->remeshed ? fmt::format(" (remeshed in {:.2f} s)", in->seconds_remesh) : "");
-  if (sr_meshes.size() > 1) {
+  if (sr_count > 1) {
     std::string tried;
-    for (size_t i = 0; i < sr_meshes.size(); ++i)
+    for (size_t i = 0; i < sr_count; ++i)
       tried += fmt::format("{}{} base vertices at {} levels (floor {:.2f} dB)", i ? ", " : "",
                            trial_hierarchy(*in, i).base_vertex_count(),
                            trial_hierarchy(*in, i).levels(), floors[i]);
@@ -544,8 +546,7 @@ int run_rd(const RdArgs& a) {
   fmt::print(
       "remeshing floor: SR mesh against the input PSNR {:.2f} dB, Hausdorff {:.4f} % of "
       "the diagonal{}\n",
-      floor.psnr_db, 100 * floor.hausdorff_relative,
-      sr_meshes.size() > 1 ? " (the nearest one)" : "");
+      floor.psnr_db, 100 * floor.hausdorff_relative, sr_count > 1 ? " (the nearest one)" : "");
   fmt::print("{:<7} {:>6} {:>9} {:>8} {:>13} {:>10} {:>11} {:>9} {:>9}\n", "codec", "param",
              "bytes", "bpv", "PSNR/input dB", "PSNR/SR dB", "Hausdorff %", "encode s", "decode s");
   for (const RdPoint& p : points)
@@ -560,7 +561,7 @@ int run_rd(const RdArgs& a) {
             fmt::format("{}{}: {}", chosen.empty() ? "" : ", ", p.param, transform_name(p.lifted));
     fmt::print("transform chosen (--transform auto): {}\n", chosen);
   }
-  if (sr_meshes.size() > 1) {
+  if (sr_count > 1) {
     std::string chosen;
     for (const RdPoint& p : points)
       if (p.codec == "srwave")
