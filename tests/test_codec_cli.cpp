@@ -223,51 +223,51 @@ TEST(CodecCli, IrregularInputIsRemeshedFirst) {
 }
 
 // The base search under a byte budget: the codec's SR mesh, then a quarter and a half of its
-// base at one level more; the file is the one nearest the input, the same with any --threads, and
-// what a decoder gives of it measures as the search said. Off, or with an explicit base size:
-// one SR mesh.
+// base at one level more. Fandisk at 8 bits per input vertex keeps the alternative (116 base
+// vertices at 6 levels, docs/rd.md): the file is the one nearest the input, the same with any
+// --threads, and what a decoder gives of it measures as the search said; off, the first SR
+// mesh's file.
 TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
-  const std::string dir = testing::temp_dir(), input = sample_mesh("elephant.off");
+  const std::string dir = testing::temp_dir(), input = sample_mesh("fandisk.off");
   const std::string srw = dir + "/search.srw";
   auto enc = run_cli({"encode", input, "-o", srw, "--bpv", "8", "--clusters", "1", "--threads", "2",
                       "--sr-output", dir + "/search_sr.ply", "--json"});
   ASSERT_EQ(enc.exit_code, 0) << enc.err;
   const auto j = nlohmann::json::parse(enc.out);
   const auto& trials = j["base_search"];
-  // Elephant's quarter-size base stops at the error bound above half the base: no third trial.
-  ASSERT_EQ(trials.size(), 2u) << enc.out;
+  ASSERT_GE(trials.size(), 2u) << enc.out;
   const int levels = trials[0]["levels"];
   const uint32_t base = trials[0]["base_vertices"];
-  size_t chosen = 0, chosen_count = 0;
-  double best = -1;
+  size_t best = 0, chosen_count = 0;
   for (size_t i = 0; i < trials.size(); ++i) {
     if (i > 0) {
       EXPECT_EQ(trials[i]["levels"], levels + 1);
       // The error bound may keep more base vertices than the target, never fewer.
       EXPECT_GE(trials[i]["base_vertices"].get<uint32_t>(), base / (i == 1 ? 4 : 2));
     }
-    if (trials[i]["bytes"].is_null()) continue;
+    ASSERT_FALSE(trials[i]["bytes"].is_null()) << enc.out;
     EXPECT_LE(trials[i]["bytes"].get<double>(), j["input"]["vertices"].get<double>());  // 8 bpv
-    if (trials[i]["psnr_input_db"].get<double>() > best) {
-      best = trials[i]["psnr_input_db"];
-      chosen = i;
-    }
+    if (trials[i]["psnr_input_db"].get<double>() > trials[best]["psnr_input_db"].get<double>())
+      best = i;
     chosen_count += trials[i]["chosen"].get<bool>();
   }
   EXPECT_EQ(chosen_count, 1u);
-  EXPECT_TRUE(trials[chosen]["chosen"].get<bool>());
-  EXPECT_EQ(j["levels"], trials[chosen]["levels"]);
-  EXPECT_EQ(j["base_vertices"], trials[chosen]["base_vertices"]);
-  EXPECT_EQ(j["bytes"], trials[chosen]["bytes"]);
+  EXPECT_TRUE(trials[best]["chosen"].get<bool>());
+  EXPECT_NE(best, 0u) << enc.out;  // the alternative comes nearer the input
+  EXPECT_EQ(j["levels"], trials[best]["levels"]);
+  EXPECT_EQ(j["base_vertices"], trials[best]["base_vertices"]);
+  EXPECT_EQ(j["bytes"], trials[best]["bytes"]);
   // The decoded file, measured as the search measures (200 000 samples a direction).
   ASSERT_EQ(run_cli({"decode", srw, "-o", dir + "/search.ply"}).exit_code, 0);
   auto d = run_cli({"distance", input, dir + "/search.ply", "--samples", "200000", "--json"});
   ASSERT_EQ(d.exit_code, 0) << d.err;
-  EXPECT_NEAR(nlohmann::json::parse(d.out)["psnr_db"].get<double>(), best, 0.01);
+  EXPECT_NEAR(nlohmann::json::parse(d.out)["psnr_db"].get<double>(),
+              trials[best]["psnr_input_db"].get<double>(), 0.01);
   // --sr-output writes the SR mesh that was coded.
   auto sr = read_mesh(dir + "/search_sr.ply");
   ASSERT_TRUE(sr.ok());
-  EXPECT_EQ(sr->vertex_count(), j["sr_vertices"].get<size_t>());
+  EXPECT_EQ(sr->vertex_count(), trials[best]["sr_vertices"].get<size_t>());
+  EXPECT_NE(sr->vertex_count(), trials[0]["sr_vertices"].get<size_t>());
   // The same bytes on one thread.
   ASSERT_EQ(run_cli({"encode", input, "-o", dir + "/one.srw", "--bpv", "8", "--clusters", "1",
                      "--threads", "1"})
@@ -279,45 +279,59 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
                       "--base-search", "off", "--json"});
   ASSERT_EQ(off.exit_code, 0) << off.err;
   const auto k = nlohmann::json::parse(off.out);
-  EXPECT_FALSE(k.contains("base_search"));
+  ASSERT_EQ(k["base_search"].size(), 1u);
   EXPECT_EQ(k["base_vertices"], base);
   EXPECT_EQ(k["bytes"], trials[0]["bytes"]);
-  // No budget, or an explicit base size: nothing to search.
-  for (const std::vector<std::string>& extra :
-       {std::vector<std::string>{},
-        std::vector<std::string>{"--bpv", "8", "--base-vertices", "200"}}) {
-    std::vector<std::string> args = {"encode",     input, "-o",    dir + "/plain.srw",
-                                     "--clusters", "1",   "--json"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    auto plain = run_cli(args);
-    ASSERT_EQ(plain.exit_code, 0) << plain.err;
-    EXPECT_FALSE(nlohmann::json::parse(plain.out).contains("base_search"));
-  }
   EXPECT_EQ(run_cli({"encode", input, "-o", dir + "/x.srw", "--base-search", "maybe"}).exit_code,
             2);
-  // A budget below the codec's fixed part that a smaller base fits: the search codes it, off
-  // refuses it; below every fixed part, the message names the smallest one (the smaller base's).
+}
+
+// The base search at the budget's edges (elephant: its quarter base stops at the error bound
+// above half the base, so there is one alternative). A budget below the codec's fixed part that
+// the smaller base fits: coded with it, and refused with the search off; below every fixed part,
+// the message names the smallest. No budget, or an explicit base size: one SR mesh. An explicit
+// --base-max-error 0 leaves the smaller base unbounded: its target is met exactly.
+TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
+  const std::string dir = testing::temp_dir(), input = sample_mesh("elephant.off");
+  const auto encode = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = {"encode", input, "-o", dir + "/edge.srw", "--clusters", "1"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run_cli(args);
+  };
   const std::string fixed = "bytes of the header, base mesh and segmentation";
-  const auto fits = run_cli(
-      {"encode", input, "-o", dir + "/fits.srw", "--bytes", "1300", "--clusters", "1", "--json"});
+  const auto fits = encode({"--bytes", "1300", "--json"});
   ASSERT_EQ(fits.exit_code, 0) << fits.err;
   const auto f = nlohmann::json::parse(fits.out);
+  ASSERT_EQ(f["base_search"].size(), 2u) << fits.out;
   EXPECT_TRUE(f["base_search"][0]["bytes"].is_null());
   EXPECT_NE(f["base_search"][0]["refused"].get<std::string>().find(fixed), std::string::npos);
-  EXPECT_EQ(f["base_vertices"], trials[1]["base_vertices"]);
+  EXPECT_TRUE(f["base_search"][1]["chosen"].get<bool>());
+  EXPECT_EQ(f["base_vertices"], f["base_search"][1]["base_vertices"]);
   EXPECT_LE(f["bytes"].get<int>(), 1300);
-  const auto refused = run_cli({"encode", input, "-o", dir + "/fits.srw", "--bytes", "1300",
-                                "--clusters", "1", "--base-search", "off"});
+  const auto refused = encode({"--bytes", "1300", "--base-search", "off"});
   EXPECT_EQ(refused.exit_code, 2) << refused.err;
   const auto smallest = [&](const std::string& err) {
-    const size_t end = err.find(" " + fixed), begin = err.rfind(' ', end - 1);
-    return end == std::string::npos ? -1 : std::stoi(err.substr(begin + 1, end - begin - 1));
+    const size_t end = err.find(" " + fixed);
+    if (end == std::string::npos) return -1;
+    const size_t begin = err.rfind(' ', end - 1);
+    return std::stoi(err.substr(begin + 1, end - begin - 1));
   };
-  const auto none =
-      run_cli({"encode", input, "-o", dir + "/none.srw", "--bytes", "600", "--clusters", "1"});
+  const auto none = encode({"--bytes", "600"});
   EXPECT_EQ(none.exit_code, 2);
   EXPECT_GT(smallest(none.err), 600) << none.err;
   EXPECT_LT(smallest(none.err), smallest(refused.err)) << none.err << refused.err;
+  for (const std::vector<std::string>& extra :
+       {std::vector<std::string>{"--json"},
+        std::vector<std::string>{"--bpv", "8", "--base-vertices", "200", "--json"}}) {
+    auto plain = encode(extra);
+    ASSERT_EQ(plain.exit_code, 0) << plain.err;
+    EXPECT_EQ(nlohmann::json::parse(plain.out)["base_search"].size(), 1u);
+  }
+  const auto unbounded = encode({"--bytes", "1300", "--base-max-error", "0", "--json"});
+  ASSERT_EQ(unbounded.exit_code, 0) << unbounded.err;
+  const auto u = nlohmann::json::parse(unbounded.out)["base_search"];
+  ASSERT_GE(u.size(), 2u);
+  EXPECT_EQ(u[1]["base_vertices"].get<uint32_t>(), u[0]["base_vertices"].get<uint32_t>() / 4);
 }
 
 // A mesh of polygons (CGAL's double torus of quads): refused with a hint, encoded and decoded

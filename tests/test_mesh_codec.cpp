@@ -873,7 +873,7 @@ TEST(MeshCodec, AutoTransformKeepsTheBetterCoding) {
     auto best = encode(b, WaveletTransform::kAuto);
     ASSERT_EQ(best.ok(), l.ok() || p.ok()) << budget;
     if (!best) {
-      EXPECT_EQ(best.error().code, ErrorCode::kInvalidArgument) << budget;
+      EXPECT_EQ(best.error().code, ErrorCode::kBudgetTooSmall) << budget;
     } else if (l.ok() != p.ok()) {
       EXPECT_EQ(best->file, (l ? *l : *p).file) << budget;
       ++one_fits;

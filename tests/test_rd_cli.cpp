@@ -156,12 +156,14 @@ TEST(RdCli, IrregularInputIsRemeshedOnceAndHasAFloor) {
 }
 
 // With the automatic base size each rate codes the SR mesh of the base search nearest the input
-// (sr_input.h); the floor is the nearest SR mesh's. Off: the first SR mesh at every rate.
+// (sr_input.h); the floor is the nearest SR mesh's. Off: the first SR mesh at every rate. At 4
+// bits per input vertex only elephant's smaller base fits (docs/rd.md), so the search codes that
+// rate with it and off skips it.
 TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
   const std::string csv = temp_dir() + "/search.csv";
   for (const std::string search : {"on", "off"}) {
     const auto r =
-        run_cli({"rd", testing::sample_mesh("elephant.off"), "--bpv", "6,16", "--clusters", "1",
+        run_cli({"rd", testing::sample_mesh("elephant.off"), "--bpv", "4,16", "--clusters", "1",
                  "--samples", "20000", "--base-search", search, "-o", csv, "--json"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
@@ -189,9 +191,12 @@ TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
       EXPECT_TRUE(listed) << row.dump();
       if (search == "off") {
         EXPECT_EQ(row["base_vertices"], meshes[0]["base_vertices"]);
+      } else if (row["param"] == "4") {
+        EXPECT_EQ(row["base_vertices"], meshes[1]["base_vertices"]);
       }
     }
-    EXPECT_EQ(rows, 2u);
+    EXPECT_EQ(rows, search == "on" ? 2u : 1u);
+    EXPECT_EQ(j["skipped"].size(), search == "on" ? 0u : 1u);
   }
 }
 

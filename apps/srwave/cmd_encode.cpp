@@ -79,7 +79,7 @@ int run_encode(const EncodeArgs& a) {
                   {"vertices", in->original.vertex_count()},
                   {"faces", in->original.face_count()},
                   {"remeshed", in->remeshed}};
-    if (searched) j["base_search"] = trials_json(*best);
+    j["base_search"] = trials_json(*best);  // one SR mesh when nothing was searched
     j["output"] = a.output;
     j["bits_per_input_vertex"] = bpv;
     j["psnr_vs_sr_db"] = finite_or_null(psnr);  // null when not measured
@@ -99,8 +99,9 @@ int run_encode(const EncodeArgs& a) {
       const BestEncoding::Trial& t = best->trials[i];
       tried += fmt::format("{}{} base vertices at {} levels {}{}", i ? ", " : "", t.base_vertices,
                            t.levels,
-                           t.refused.empty() ? fmt::format("{:.2f} dB", t.psnr_input_db)
-                                             : "(not coded: " + t.refused + ")",
+                           !t.refused.empty()      ? "(not coded: " + t.refused + ")"
+                           : !t.unmeasured.empty() ? "(not measured: " + t.unmeasured + ")"
+                                                   : fmt::format("{:.2f} dB", t.psnr_input_db),
                            i == best->chosen ? " (kept)" : "");
     }
     fmt::print("base search: {} (PSNR against the input; --base-search off: the first only)\n",

@@ -385,12 +385,12 @@ int run_rd(const RdArgs& a) {
     auto best =
         encode_best(*in, o, base_search_metric(a.threads), input_index ? &*input_index : nullptr);
     p.encode_s = since(t);
-    if (!best && best.error().code == ErrorCode::kInvalidArgument) {
+    if (!best && best.error().code == ErrorCode::kBudgetTooSmall) {
       // A budget below the fixed part of the file: that rate has no point.
       const std::string note = fmt::format("--bpv {}: {}", p.param, best.error().message);
       if (!a.json) std::fprintf(stderr, "srwave: note: skipped %s\n", note.c_str());
       skipped.push_back(note);
-      last_skip = make_error(ErrorCode::kInvalidArgument, a.input + ": " + note);
+      last_skip = make_error(ErrorCode::kBudgetTooSmall, a.input + ": " + note);
       continue;
     }
     if (!best)
@@ -593,7 +593,8 @@ void add_rd_command(CLI::App& app, CommandList& commands) {
   sub->add_option("--plot", a->plot, "PNG plot of the curves (gnuplot)");
   sub->add_option("--samples", a->samples,
                   "area samples per direction of each distance [default: 10 per face of the "
-                  "larger mesh, 200000 to 2000000]")
+                  "largest of the input and the SR meshes, 200000 to 2000000; the base search "
+                  "chooses with 200000, as srwave encode does]")
       ->check(CLI::PositiveNumber);
   sub->add_flag("--json", a->json, "print the report as JSON");
   commands.push_back({sub, [a] { return run_rd(*a); }});

@@ -59,14 +59,13 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "remeshing: base complex vertices [default: V / 64 of the input's V vertices "
                   "(at least 64, at most V / 4), doubled up to V / 4 while the base is farther "
                   "than 1.5 % of the bbox diagonal from an input vertex; under a budget also "
-                  "smaller ones, --base-search]")
+                  "a quarter and a half of it, --base-search]")
       ->check(CLI::Range(4u, 1u << 24));
   sub->add_option("--base-max-error", a->base_max_error,
                   "remeshing: no base collapse may leave an input vertex farther than this from "
-                  "the base, in % of the bbox diagonal (keeps thin parts; 0: no bound, unlike "
-                  "srwave remesh, whose automatic base size defaults to 0.5; the base search's "
-                  "smaller bases take 0.5 unless this is given)")
-      ->capture_default_str()
+                  "the base, in % of the bbox diagonal (keeps thin parts; 0: no bound) [default: "
+                  "none for the codec's base, unlike srwave remesh, whose automatic base size "
+                  "takes 0.5; 0.5 for the base search's]")
       ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--creases", a->creases,
                   "DEG: crease patches, base edges whose faces bend by more than DEG degrees "
@@ -81,10 +80,11 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "never (SR input only)")
       ->capture_default_str();
   sub->add_option("--base-search", a->base_search,
-                  "under a byte budget with the automatic base size and levels: also remesh to "
-                  "a quarter and a half of the base at one level more, code each SR mesh and "
-                  "keep the file nearest the input (2-3x the remeshing time); off: the "
-                  "automatic base only")
+                  "under a byte budget, when an irregular input is remeshed with the automatic "
+                  "base size and levels: also remesh to a quarter and a half of that base size "
+                  "at one level more (error bound 0.5 %), code each SR mesh and keep the file "
+                  "nearest the input (1.5-3x the remeshing time, each SR mesh coded and "
+                  "measured); off: the automatic base only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
   add_triangulate_flag(sub, a->read);
@@ -101,7 +101,9 @@ Result<CodecInput> load_codec_input(const CodecArgs& a, bool budgeted) {
   RemeshOptions remesh;
   remesh.levels = a.levels;
   remesh.base_vertices = a.base_vertices;
-  remesh.base_max_error = a.base_max_error / 100;
+  // Not given: none for the codec's base (RemeshOptions: an explicit size), the remesher's default
+  // for the base search's smaller ones (load_sr_input).
+  remesh.base_max_error = a.base_max_error >= 0 ? a.base_max_error / 100 : -1;
   auto creases = parse_crease_angle(a.creases);
   if (!creases) return creases.error();
   remesh.crease_angle_degrees = *creases;
@@ -147,6 +149,7 @@ Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const Dista
     BestEncoding::Trial trial;
     trial.base_vertices = in.hierarchy.base_vertex_count();
     trial.levels = in.hierarchy.levels();
+    trial.sr_vertices = in.hierarchy.total_vertex_count();
     trial.bytes = encoded->file.size();
     best.trials.push_back(std::move(trial));
     best.encoded = std::move(encoded.value());
@@ -169,11 +172,12 @@ Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const Dista
     BestEncoding::Trial trial;
     trial.base_vertices = hierarchy.base_vertex_count();
     trial.levels = hierarchy.levels();
+    trial.sr_vertices = hierarchy.total_vertex_count();
     auto encoded = encode_mesh(hierarchy, trial_positions(in, i), o);
     if (!encoded) {
       // A budget below this SR mesh's fixed part (another one may fit), or an alternative the
       // encoder refuses: the others still count. The codec's own SR mesh must code.
-      const bool budget = encoded.error().code == ErrorCode::kInvalidArgument;
+      const bool budget = encoded.error().code == ErrorCode::kBudgetTooSmall;
       if (i == 0 && !budget) return encoded.error();
       if (budget && trial.base_vertices < over_budget_base) {
         over_budget = encoded.error();
@@ -193,7 +197,7 @@ Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const Dista
     if (d)
       trial.psnr_input_db = d->psnr_db;
     else
-      trial.refused = d.error().message;
+      trial.unmeasured = d.error().message;
     const double psnr = d ? d->psnr_db : -INFINITY;
     best.trials.push_back(std::move(trial));
     if (!chosen || psnr > best_psnr) {
@@ -225,7 +229,9 @@ nlohmann::json trials_json(const BestEncoding& best) {
                         {"bytes", t.bytes ? nlohmann::json(t.bytes) : nlohmann::json(nullptr)},
                         {"psnr_input_db", finite_or_null(t.psnr_input_db)},
                         {"chosen", i == best.chosen}};
+    j["sr_vertices"] = t.sr_vertices;
     if (!t.refused.empty()) j["refused"] = t.refused;
+    if (!t.unmeasured.empty()) j["unmeasured"] = t.unmeasured;
     trials.push_back(std::move(j));
   }
   return trials;

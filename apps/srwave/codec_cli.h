@@ -26,7 +26,7 @@ struct CodecArgs {
   double tangent_weight = EncodeOptions{}.tangent_weight;
   int levels = 0;
   uint32_t base_vertices = 0;
-  double base_max_error = 0;       // percent of the diagonal; 0: no bound
+  double base_max_error = -1;      // percent of the diagonal; 0: no bound; < 0: not given
   std::string creases = "auto";    // parse_crease_angle
   std::string base_search = "on";  // or "off" (the base search, sr_input.h)
   ReadOptions read;
@@ -48,9 +48,11 @@ struct BestEncoding {
   struct Trial {
     uint32_t base_vertices = 0;
     int levels = 0;
+    uint32_t sr_vertices = 0;
     uint64_t bytes = 0;          // 0: not coded (refused says why)
     double psnr_input_db = NAN;  // of the encoder's reconstruction; NaN: not measured
     std::string refused;         // the encoder's message (say, the budget is below the fixed part)
+    std::string unmeasured;      // why a coded file has no PSNR (the metric's message)
   };
   EncodedMesh encoded;
   std::vector<Trial> trials;  // the SR mesh of `in` first, then its alternatives
@@ -63,15 +65,15 @@ struct BestEncoding {
 // the threads; a tie keeps the earlier. `input_index`: the input's SurfaceIndex, if the caller
 // has it (else built here). An SR mesh whose fixed part exceeds the budget, or an alternative
 // the encoder refuses, drops out (Trial::refused); when every one is over the budget, the error
-// is that of the smallest base (the smallest fixed part); any other error of the first SR mesh
-// is returned as it is.
+// is that of the smallest base (taken as the smallest fixed part: the base mesh is most of it);
+// any other error of the first SR mesh is returned as it is.
 Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const DistanceOptions& metric,
                                  const SurfaceIndex* input_index = nullptr);
-// The measure encode and rd choose with: kMinDefaultSamples area samples a direction. On the
-// SR meshes searched (100 k - 1 M faces) that is 0.2-2 samples a face; at 0.5 a face the RMS of
-// a seed was within 1.6 % (0.14 dB) of its converged value (docs/metrics.md, "Default N"). Two
-// files closer than that are about as good as each other; the default density (10 a face)
-// would multiply the search's time.
+// The measure encode and rd choose with: kMinDefaultSamples area samples a direction, whatever
+// the meshes' size (the SR meshes of docs/rd.md have 66 k - 3.4 M faces), so the search's cost
+// stays that of a few codings. docs/metrics.md measured 200 000 samples within 0.2 % of the
+// converged RMS on meshes of up to 75 k faces, and 0.5 samples a face within 1.6 % (0.14 dB);
+// two files closer than that are about as good as each other.
 DistanceOptions base_search_metric(int threads);
 // The SR mesh of trial `index` (0: in.hierarchy and in.positions, then the alternatives).
 const SrHierarchy& trial_hierarchy(const SrInput& in, size_t index);

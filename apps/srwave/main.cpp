@@ -8,7 +8,9 @@ namespace srwave::cli {
 
 int report_error(const Error& error) {
   std::fprintf(stderr, "srwave: %s\n", error.message.c_str());
-  return error.code == ErrorCode::kInvalidArgument ? kExitUsage : kExitBadData;
+  const bool usage =
+      error.code == ErrorCode::kInvalidArgument || error.code == ErrorCode::kBudgetTooSmall;
+  return usage ? kExitUsage : kExitBadData;
 }
 
 }  // namespace srwave::cli

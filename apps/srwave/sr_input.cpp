@@ -132,7 +132,7 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
     RemeshOptions smaller = options;
     smaller.base_vertices = options.base_vertices / divisor;
     smaller.levels = levels + 1;
-    if (smaller.base_max_error <= 0) smaller.base_max_error = kDefaultBaseMaxError;
+    if (smaller.base_max_error < 0) smaller.base_max_error = kDefaultBaseMaxError;  // not given
     // A remeshing that fails (say, a base too small for the input's genus) only drops out.
     if (auto other = remesh(in.original, smaller, path)) {
       previous = other->hierarchy.base_vertex_count();

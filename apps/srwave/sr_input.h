@@ -59,12 +59,13 @@ CLI::Validator crease_angle_validator();
 // The base search: under a byte budget the codec's base size (codec_base_vertices, sized so that
 // the base stays within kCodecBaseTolerance of the input) is often larger than the rate can
 // afford: the bytes it takes starve the details. So the input is also remeshed to a quarter and to
-// a half of that base at one level more (the same SR size and twice it), both with the
-// remesher's error bound kDefaultBaseMaxError unless the user gave one (it keeps the thin parts
-// that a small base would give away), and the codec keeps the file that comes nearest the input
-// (encode_best in codec_cli.h). Measured with `srwave rd` and the default options (ratio to
-// Draco's bytes at its 8- / 10-bit PSNR): camel 0.610 / 0.764 -> 0.298 / 0.722, homer 0.462 /
-// 0.695 -> 0.334 / 0.630; docs/codec.md, encoder step 1, and docs/rd_sweep.md.
+// a half of that base size at one level more (for the targets, the same SR size and twice it),
+// both with the remesher's error bound kDefaultBaseMaxError unless the user gave one (it keeps
+// the thin parts that a small base would give away, and may keep more vertices than the target),
+// and the codec keeps the file that comes nearest the input (encode_best in codec_cli.h).
+// Measured with `srwave rd` and the default options (ratio to Draco's bytes at its 8- / 10-bit
+// PSNR): camel 0.610 / 0.764 -> <= 0.298 / 0.725, homer 0.462 / 0.695 -> 0.334 / 0.630;
+// docs/codec.md, encoder step 1, and docs/rd_sweep.md.
 // Ascending targets: the skip rule in load_sr_input needs the smaller target first.
 inline constexpr uint32_t kSearchBaseDivisors[] = {4, 2};
 // Smaller bases are not tried: only inputs of under 256 vertices (whose codec base is V / 4 <

@@ -131,8 +131,8 @@ struct EncodedMesh {
 };
 
 // `positions` are the SR mesh's, in `hierarchy` order. Fails on non-finite positions, bad
-// options, a budget below the fixed part (header, base mesh, segmentation) or a target PSNR the
-// quantisation floor cannot reach.
+// options, a budget below the fixed part (header, base mesh, segmentation: kBudgetTooSmall) or a
+// target PSNR the quantisation floor cannot reach.
 Result<EncodedMesh> encode_mesh(const SrHierarchy& hierarchy, std::span<const Vec3d> positions,
                                 const EncodeOptions& options = {});
 

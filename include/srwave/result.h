@@ -11,15 +11,16 @@
 namespace srwave {
 
 enum class ErrorCode {
-  kIo,              // file cannot be opened, read or written
-  kParse,           // malformed text or binary content, truncated file
-  kInvalidMesh,     // out-of-range index, NaN coordinate, empty mesh, polygon faces
-  kNonManifold,     // edge with more than two faces, bowtie vertex, inconsistent orientation
-  kNotSemiRegular,  // mesh has no subdivision connectivity (or fewer levels than asked)
-  kUnsupported,     // valid input that srwave does not handle (unknown format, version)
-  kCorrupt,         // checksum mismatch, inconsistent sizes in a binary stream
-  kLimit,           // declared size above the safety limits
-  kInvalidArgument  // a caller passed an option that makes no sense
+  kIo,               // file cannot be opened, read or written
+  kParse,            // malformed text or binary content, truncated file
+  kInvalidMesh,      // out-of-range index, NaN coordinate, empty mesh, polygon faces
+  kNonManifold,      // edge with more than two faces, bowtie vertex, inconsistent orientation
+  kNotSemiRegular,   // mesh has no subdivision connectivity (or fewer levels than asked)
+  kUnsupported,      // valid input that srwave does not handle (unknown format, version)
+  kCorrupt,          // checksum mismatch, inconsistent sizes in a binary stream
+  kLimit,            // declared size above the safety limits
+  kInvalidArgument,  // a caller passed an option that makes no sense
+  kBudgetTooSmall    // a byte budget below what the output must hold (a file's fixed part)
 };
 
 const char* error_code_name(ErrorCode code);

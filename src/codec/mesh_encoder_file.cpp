@@ -96,7 +96,7 @@ Result<std::string> MeshEncoder::assemble(uint64_t budget, EncodedMesh* out, boo
   const uint64_t fixed = fixed_bytes();
   const uint64_t per_part = kChunkIndex + (table ? 2 : 0);
   if (budget != UINT64_MAX && budget < fixed + per_part)
-    return make_error(ErrorCode::kInvalidArgument,
+    return make_error(ErrorCode::kBudgetTooSmall,
                       fmt::format("a budget of {} bytes is below the {} bytes of the header, base "
                                   "mesh and segmentation",
                                   budget, fixed + per_part));
@@ -388,9 +388,9 @@ Result<EncodedMesh> encode_best_transform(const SrHierarchy& hierarchy,
   };
   double lifted_error = 0, plain_error = 0;
   auto lifted = code(WaveletTransform::kLifted, &lifted_error);
-  if (!lifted && lifted.error().code != ErrorCode::kInvalidArgument) return lifted;
+  if (!lifted && lifted.error().code != ErrorCode::kBudgetTooSmall) return lifted;
   auto plain = code(WaveletTransform::kButterfly, &plain_error);
-  if (!plain && plain.error().code != ErrorCode::kInvalidArgument) return plain;
+  if (!plain && plain.error().code != ErrorCode::kBudgetTooSmall) return plain;
   if (!plain) return lifted;
   if (!lifted) return plain;
   const bool by_size = o.max_bytes == 0 || (whole_streams(*lifted) && whole_streams(*plain));

@@ -26,6 +26,8 @@ const char* error_code_name(ErrorCode code) {
       return "limit";
     case ErrorCode::kInvalidArgument:
       return "invalid-argument";
+    case ErrorCode::kBudgetTooSmall:
+      return "budget-too-small";
   }
   return "unknown";
 }
