@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <iterator>
 
 #include "srwave/mesh_io.h"
 #include "srwave/topology.h"
@@ -104,7 +105,8 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
                                   "vertex(es), {} misoriented edge(s))",
                                   path, topology.non_manifold_edges, topology.non_manifold_vertices,
                                   topology.misoriented_edges));
-  if (!options.progress) options.progress = terminal_progress("remesh: ");
+  const bool own_progress = !options.progress;
+  if (own_progress) options.progress = terminal_progress("remesh: ");
   t = Clock::now();
   const bool search = base_search && options.base_vertices == 0 && options.levels == 0;
   if (options.base_vertices == 0) {
@@ -123,7 +125,12 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
   in.crease_angle_degrees = remeshed->report.crease_angle_degrees;
   const int levels = in.hierarchy.levels();
   uint32_t previous = 0;  // the base of the last alternative (0: none yet)
-  for (uint32_t divisor : kSearchBaseDivisors) {
+  // One bar per remeshing, each named (the labels outlive the bars: terminal_progress keeps them).
+  static constexpr const char* kSearchLabels[] = {"remesh (base search, a quarter of the base): ",
+                                                  "remesh (base search, half the base): "};
+  static_assert(std::size(kSearchLabels) == std::size(kSearchBaseDivisors));
+  for (size_t d = 0; d < std::size(kSearchBaseDivisors); ++d) {
+    const uint32_t divisor = kSearchBaseDivisors[d];
     if (!search || levels + 1 > kMaxLevels) break;
     if (options.base_vertices / divisor < kMinSearchBaseVertices) continue;
     // The collapses run in one order whatever the target, so when the error bound stopped the
@@ -133,6 +140,7 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
     smaller.base_vertices = options.base_vertices / divisor;
     smaller.levels = levels + 1;
     if (smaller.base_max_error < 0) smaller.base_max_error = kDefaultBaseMaxError;  // not given
+    if (own_progress) smaller.progress = terminal_progress(kSearchLabels[d]);
     // A remeshing that fails (say, a base too small for the input's genus) only drops out.
     if (auto other = remesh(in.original, smaller, path)) {
       previous = other->hierarchy.base_vertex_count();
