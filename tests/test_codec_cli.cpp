@@ -224,9 +224,9 @@ TEST(CodecCli, IrregularInputIsRemeshedFirst) {
 
 // The base search under a byte budget: the codec's SR mesh, then a quarter and a half of its
 // base at one level more. Fandisk at 8 bits per input vertex keeps the alternative (116 base
-// vertices at 6 levels, docs/rd.md): the file is the one nearest the input, the same with any
-// --threads, and what a decoder gives of it measures as the search said; off, the first SR
-// mesh's file.
+// vertices at 6 levels, as the rate of docs/rd.md does with --transform auto): the file is the
+// one nearest the input, the same with any --threads, and what a decoder gives of it measures as
+// the search said; off, the first SR mesh's file.
 TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
   const std::string dir = testing::temp_dir(), input = sample_mesh("fandisk.off");
   const std::string srw = dir + "/search.srw";

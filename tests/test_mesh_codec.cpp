@@ -720,6 +720,8 @@ TEST(MeshCodec, RejectsBadInputAndOptions) {
   tiny.max_bytes = 100;
   auto e = encode_mesh(s.hierarchy, s.positions, tiny);
   ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.error().code, ErrorCode::kBudgetTooSmall);
+  EXPECT_STREQ(error_code_name(e.error().code), "budget-too-small");
   EXPECT_NE(e.error().message.find("below"), std::string::npos);
   for (double tau : {0.0, -1.0, 1.5, 1e-4, double(NAN)}) {
     EncodeOptions o;

@@ -198,6 +198,13 @@ TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
     EXPECT_EQ(rows, search == "on" ? 2u : 1u);
     EXPECT_EQ(j["skipped"].size(), search == "on" ? 0u : 1u);
   }
+  // Every rate below every SR mesh's fixed part: a usage error naming the budget.
+  const auto none = run_cli({"rd", testing::sample_mesh("elephant.off"), "--bpv", "0.5,1",
+                             "--clusters", "1", "--samples", "20000", "-o", csv});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_TRUE(one_line_error(none.err.substr(none.err.rfind("srwave: ", none.err.size() - 2))))
+      << none.err;
+  EXPECT_NE(none.err.find("below the"), std::string::npos) << none.err;
 }
 
 TEST(RdCli, RemeshFlagRemeshesAnSrInput) {

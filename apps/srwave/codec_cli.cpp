@@ -80,11 +80,11 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "never (SR input only)")
       ->capture_default_str();
   sub->add_option("--base-search", a->base_search,
-                  "under a byte budget, when an irregular input is remeshed with the automatic "
-                  "base size and levels: also remesh to a quarter and a half of that base size "
-                  "at one level more (error bound 0.5 %), code each SR mesh and keep the file "
-                  "nearest the input (1.5-3x the remeshing time, each SR mesh coded and "
-                  "measured); off: the automatic base only")
+                  "under a byte budget, when the input is remeshed with the automatic base size "
+                  "and levels: also remesh to a quarter and a half of that base size at one "
+                  "level more (error bound 0.5 % unless --base-max-error is given), code each SR "
+                  "mesh and keep the file nearest the input (1.5-3x the remeshing time, each SR "
+                  "mesh coded and measured); off: the automatic base only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
   add_triangulate_flag(sub, a->read);

@@ -124,20 +124,21 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
   in.remeshed = true;
   in.crease_angle_degrees = remeshed->report.crease_angle_degrees;
   const int levels = in.hierarchy.levels();
+  // The codec's base as it came out (a bound the user gave may have kept more than the target).
+  const uint32_t base = in.hierarchy.base_vertex_count();
   uint32_t previous = 0;  // the base of the last alternative (0: none yet)
-  // One bar per remeshing, each named (the labels outlive the bars: terminal_progress keeps them).
-  static constexpr const char* kSearchLabels[] = {"remesh (base search, a quarter of the base): ",
-                                                  "remesh (base search, half the base): "};
+  // One bar per remeshing, each named. terminal_progress keeps the pointer: string literals.
+  static constexpr const char* kSearchLabels[] = {"remesh, base/4: ", "remesh, base/2: "};
   static_assert(std::size(kSearchLabels) == std::size(kSearchBaseDivisors));
   for (size_t d = 0; d < std::size(kSearchBaseDivisors); ++d) {
     const uint32_t divisor = kSearchBaseDivisors[d];
     if (!search || levels + 1 > kMaxLevels) break;
-    if (options.base_vertices / divisor < kMinSearchBaseVertices) continue;
+    if (base / divisor < kMinSearchBaseVertices) continue;
     // The collapses run in one order whatever the target, so when the error bound stopped the
     // smaller target's base at or above this target, this target would give that base again.
-    if (previous >= options.base_vertices / divisor) continue;
+    if (previous >= base / divisor) continue;
     RemeshOptions smaller = options;
-    smaller.base_vertices = options.base_vertices / divisor;
+    smaller.base_vertices = base / divisor;
     smaller.levels = levels + 1;
     if (smaller.base_max_error < 0) smaller.base_max_error = kDefaultBaseMaxError;  // not given
     if (own_progress) smaller.progress = terminal_progress(kSearchLabels[d]);

@@ -67,7 +67,7 @@ CLI::Validator crease_angle_validator();
 // PSNR): camel 0.610 / 0.764 -> <= 0.298 / 0.725, homer 0.462 / 0.695 -> 0.334 / 0.630;
 // docs/codec.md, encoder step 1, and docs/rd_sweep.md.
 // Ascending targets: the skip rule in load_sr_input needs the smaller target first.
-inline constexpr uint32_t kSearchBaseDivisors[] = {4, 2};
+inline constexpr uint32_t kSearchBaseDivisors[] = {4, 2};  // load_sr_input labels them too
 // Smaller bases are not tried: only inputs of under 256 vertices (whose codec base is V / 4 <
 // 64) get such targets, and so coarse a base no longer carries their shape.
 inline constexpr uint32_t kMinSearchBaseVertices = 16;

@@ -150,7 +150,7 @@ Result<std::string> MeshEncoder::assemble(uint64_t budget, EncodedMesh* out, boo
       continue;
     }
     if (!fits)
-      return make_error(ErrorCode::kInvalidArgument,
+      return make_error(ErrorCode::kBudgetTooSmall,
                         fmt::format("cannot fit the file in {} bytes", budget));
     if (out) {
       out->layers = layers;
@@ -366,7 +366,7 @@ bool whole_streams(const EncodedMesh& e) {
 // depends on the mesh and the rate (on fandisk the plain one at high rates: docs/codec.md), so
 // only coding both tells. Under a byte budget that cuts a stream the smaller weighted error
 // wins, else (both whole: no budget, a PSNR target or a budget they fit in) the smaller file.
-// A transform whose budget is below its fixed part (kInvalidArgument: the base mesh differs)
+// A transform whose budget is below its fixed part (kBudgetTooSmall: the base mesh differs)
 // leaves the other; any other error is returned.
 Result<EncodedMesh> encode_best_transform(const SrHierarchy& hierarchy,
                                           std::span<const Vec3d> positions,
