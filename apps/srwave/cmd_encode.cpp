@@ -62,11 +62,11 @@ int run_encode(const EncodeArgs& a) {
     return report_error(make_error(best.error().code, a.input + ": " + best.error().message));
   if (Status s = write_file_atomically(a.output, best->encoded.file); !s)
     return report_error(s.error());
-  if (!a.sr_output.empty())
-    if (Status s = write_mesh(a.sr_output, finest_mesh(trial_hierarchy(*in, best->chosen),
-                                                       trial_positions(*in, best->chosen)));
-        !s)
+  if (!a.sr_output.empty()) {
+    const SrMesh& sr = in->sr_meshes[best->chosen];
+    if (Status s = write_mesh(a.sr_output, finest_mesh(sr.hierarchy, sr.positions)); !s)
       return report_error(s.error());
+  }
   const EncodedMesh& e = best->encoded;
   const bool searched = best->trials.size() > 1;
   // The base search reconstructs every file it measures; --no-psnr still reports no PSNR.

@@ -319,12 +319,10 @@ int run_rd(const RdArgs& a) {
   const SrInput* in = &loaded->sr;
   const TriMesh& input = in->original;
   const double vertices = double(input.vertex_count());
-  std::vector<TriMesh> sr_meshes;  // the SR mesh, then the base search's alternatives
+  const std::vector<SrMesh>& sr_meshes = in->sr_meshes;  // the SR mesh, then the base search's
   size_t largest = input.face_count();
-  for (size_t i = 0; i <= in->alternatives.size(); ++i) {
-    sr_meshes.push_back(finest_mesh(trial_hierarchy(*in, i), trial_positions(*in, i)));
-    largest = std::max(largest, sr_meshes.back().face_count());
-  }
+  for (const SrMesh& sr : sr_meshes)
+    largest = std::max<size_t>(largest, sr.hierarchy.face_count.back());
 
   // One sample count for every measurement of the run: the metrics default for the largest of
   // the input and the SR meshes, at most kLargeOutputSamples.
@@ -334,8 +332,18 @@ int run_rd(const RdArgs& a) {
   if (metric.samples == 0)
     metric.samples = std::min(kLargeOutputSamples,
                               std::max(kMinDefaultSamples, kDefaultSamplesPerFace * largest));
+  // Every measure is against the input: its index once.
+  auto input_index = SurfaceIndex::build(input, "REF");  // named as surface_distance names it
+  if (!input_index)
+    return report_error(
+        make_error(input_index.error().code, a.input + ": " + input_index.error().message));
+  auto distance_to_input = [&](const TriMesh& test) -> Result<DistanceReport> {
+    auto index = SurfaceIndex::build(test, "TEST");
+    if (!index) return index.error();
+    return surface_distance(input, *input_index, test, *index, metric);
+  };
   auto measure = [&](const TriMesh& test, RdPoint& p) -> Status {
-    auto d = surface_distance(input, test, metric);
+    auto d = distance_to_input(test);
     if (!d)
       return make_error(d.error().code,
                         fmt::format("{}: {} {}: {}", a.input, p.codec, p.param, d.error().message));
@@ -346,25 +354,13 @@ int run_rd(const RdArgs& a) {
   // The floor no rate can beat: the SR mesh nearest the input.
   std::vector<double> floors;
   DistanceReport floor;
-  for (const TriMesh& sr_mesh : sr_meshes) {
-    auto report = surface_distance(input, sr_mesh, metric);
+  for (const SrMesh& sr : sr_meshes) {
+    auto report = distance_to_input(finest_mesh(sr.hierarchy, sr.positions));
     if (!report)
       return report_error(
           make_error(report.error().code, a.input + ": SR mesh: " + report.error().message));
     floors.push_back(report->psnr_db);
     if (floors.size() == 1 || report->psnr_db > floor.psnr_db) floor = std::move(report.value());
-  }
-  const size_t sr_count = sr_meshes.size();
-  sr_meshes.clear();  // only the floors needed them
-
-  // The base search measures against the input at every rate: its index once (its choice is
-  // encode's, with base_search_metric).
-  std::optional<SurfaceIndex> input_index;
-  if (!in->alternatives.empty()) {
-    auto index = SurfaceIndex::build(input, "input");
-    if (!index)
-      return report_error(make_error(index.error().code, a.input + ": " + index.error().message));
-    input_index.emplace(std::move(index.value()));
   }
   EncodeOptions o = loaded->encode;
   DecodeOptions decode_options;
@@ -382,8 +378,8 @@ int run_rd(const RdArgs& a) {
     o.max_bytes = rate ? static_cast<uint64_t>(std::floor(*rate * vertices / 8)) : 0;
     if (rate && o.max_bytes == 0) o.max_bytes = 1;
     auto t = Clock::now();
-    auto best =
-        encode_best(*in, o, base_search_metric(a.threads), input_index ? &*input_index : nullptr);
+    // encode's choice: its measure (base_search_metric), not the run's
+    auto best = encode_best(*in, o, base_search_metric(a.threads), &*input_index);
     p.encode_s = since(t);
     if (!best && best.error().code == ErrorCode::kBudgetTooSmall) {
       // A budget below the fixed part of the file: that rate has no point.
@@ -472,9 +468,9 @@ int run_rd(const RdArgs& a) {
   if (Status s = write_file_atomically(a.output, rd_csv(points, floor)); !s)
     return report_error(s.error());
   if (!a.plot.empty()) {
-    const std::string title = fmt::format("{}: {} vertices, SR {} vertices",
-                                          std::filesystem::path(a.input).filename().string(),
-                                          input.vertex_count(), in->hierarchy.total_vertex_count());
+    const std::string title = fmt::format(
+        "{}: {} vertices, SR {} vertices", std::filesystem::path(a.input).filename().string(),
+        input.vertex_count(), in->sr().hierarchy.total_vertex_count());
     if (Status s = write_plot(a.plot, title, points, floor.psnr_db); !s)
       return report_error(s.error());
   }
@@ -501,10 +497,10 @@ int run_rd(const RdArgs& a) {
     }
     for (const Match& m : matches) compare.push_back(match_json(m));
     nlohmann::json search = nlohmann::json::array();  // the SR meshes the rates chose from
-    for (size_t i = 0; i < sr_count; ++i)
-      search.push_back({{"base_vertices", trial_hierarchy(*in, i).base_vertex_count()},
-                        {"levels", trial_hierarchy(*in, i).levels()},
-                        {"vertices", trial_hierarchy(*in, i).total_vertex_count()},
+    for (size_t i = 0; i < sr_meshes.size(); ++i)
+      search.push_back({{"base_vertices", sr_meshes[i].hierarchy.base_vertex_count()},
+                        {"levels", sr_meshes[i].hierarchy.levels()},
+                        {"vertices", sr_meshes[i].hierarchy.total_vertex_count()},
                         {"floor_psnr_db", finite_or_null(floors[i])}});
     nlohmann::json j = {
         {"input",
@@ -513,9 +509,9 @@ int run_rd(const RdArgs& a) {
           {"faces", input.face_count()},
           {"remeshed", in->remeshed}}},
         {"sr",
-         {{"levels", in->hierarchy.levels()},
-          {"base_vertices", in->hierarchy.base_vertex_count()},
-          {"vertices", in->hierarchy.total_vertex_count()}}},
+         {{"levels", in->sr().hierarchy.levels()},
+          {"base_vertices", in->sr().hierarchy.base_vertex_count()},
+          {"vertices", in->sr().hierarchy.total_vertex_count()}}},
         {"floor",
          {{"psnr_db", finite_or_null(floor.psnr_db)}, {"hausdorff_rel", floor.hausdorff_relative}}},
         {"base_search", search},
@@ -533,20 +529,21 @@ int run_rd(const RdArgs& a) {
     return kExitOk;
   }
   fmt::print("{}: {} vertices; SR mesh {} vertices, {} levels{}\n", a.input, input.vertex_count(),
-             in->hierarchy.total_vertex_count(), in->hierarchy.levels(),
+             in->sr().hierarchy.total_vertex_count(), in->sr().hierarchy.levels(),
              in->remeshed ? fmt::format(" (remeshed in {:.2f} s)", in->seconds_remesh) : "");
-  if (sr_count > 1) {
+  if (sr_meshes.size() > 1) {
     std::string tried;
-    for (size_t i = 0; i < sr_count; ++i)
+    for (size_t i = 0; i < sr_meshes.size(); ++i)
       tried += fmt::format("{}{} base vertices at {} levels (floor {:.2f} dB)", i ? ", " : "",
-                           trial_hierarchy(*in, i).base_vertex_count(),
-                           trial_hierarchy(*in, i).levels(), floors[i]);
+                           sr_meshes[i].hierarchy.base_vertex_count(),
+                           sr_meshes[i].hierarchy.levels(), floors[i]);
     fmt::print("base search: {}\n", tried);
   }
   fmt::print(
       "remeshing floor: SR mesh against the input PSNR {:.2f} dB, Hausdorff {:.4f} % of "
       "the diagonal{}\n",
-      floor.psnr_db, 100 * floor.hausdorff_relative, sr_count > 1 ? " (the nearest one)" : "");
+      floor.psnr_db, 100 * floor.hausdorff_relative,
+      sr_meshes.size() > 1 ? " (the nearest one)" : "");
   fmt::print("{:<7} {:>6} {:>9} {:>8} {:>13} {:>10} {:>11} {:>9} {:>9}\n", "codec", "param",
              "bytes", "bpv", "PSNR/input dB", "PSNR/SR dB", "Hausdorff %", "encode s", "decode s");
   for (const RdPoint& p : points)
@@ -561,7 +558,7 @@ int run_rd(const RdArgs& a) {
             fmt::format("{}{}: {}", chosen.empty() ? "" : ", ", p.param, transform_name(p.lifted));
     fmt::print("transform chosen (--transform auto): {}\n", chosen);
   }
-  if (sr_count > 1) {
+  if (sr_meshes.size() > 1) {
     std::string chosen;
     for (const RdPoint& p : points)
       if (p.codec == "srwave")

@@ -131,54 +131,37 @@ Result<CodecInput> load_codec_input(const CodecArgs& a, bool budgeted) {
   return out;
 }
 
-const SrHierarchy& trial_hierarchy(const SrInput& in, size_t index) {
-  return index == 0 ? in.hierarchy : in.alternatives[index - 1].hierarchy;
-}
-
-std::span<const Vec3d> trial_positions(const SrInput& in, size_t index) {
-  return index == 0 ? in.positions : in.alternatives[index - 1].positions;
-}
-
 Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const DistanceOptions& metric,
                                  const SurfaceIndex* input_index) {
   BestEncoding best;
-  const size_t count = o.max_bytes > 0 ? 1 + in.alternatives.size() : 1;
-  if (count == 1) {
-    auto encoded = encode_mesh(in.hierarchy, in.positions, o);
-    if (!encoded) return encoded.error();
-    BestEncoding::Trial trial;
-    trial.base_vertices = in.hierarchy.base_vertex_count();
-    trial.levels = in.hierarchy.levels();
-    trial.sr_vertices = in.hierarchy.total_vertex_count();
-    trial.bytes = encoded->file.size();
-    best.trials.push_back(std::move(trial));
-    best.encoded = std::move(encoded.value());
-    return best;
-  }
-  o.reconstruct = true;  // what is measured
+  const size_t count = o.max_bytes > 0 ? in.sr_meshes.size() : 1;
+  const bool measure = count > 1;
   std::optional<SurfaceIndex> own_index;
-  if (!input_index) {
-    auto built = SurfaceIndex::build(in.original, "input");
-    if (!built) return built.error();
-    own_index.emplace(std::move(built.value()));
-    input_index = &*own_index;
+  if (measure) {
+    o.reconstruct = true;  // what is measured
+    if (!input_index) {
+      auto built = SurfaceIndex::build(in.original, "input");
+      if (!built) return built.error();
+      own_index.emplace(std::move(built.value()));
+      input_index = &*own_index;
+    }
   }
   std::optional<Error> over_budget;  // of the smallest base whose fixed part is over the budget
   uint32_t over_budget_base = UINT32_MAX;
   bool chosen = false;
   double best_psnr = -INFINITY;
   for (size_t i = 0; i < count; ++i) {
-    const SrHierarchy& hierarchy = trial_hierarchy(in, i);
+    const SrMesh& sr = in.sr_meshes[i];
     BestEncoding::Trial trial;
-    trial.base_vertices = hierarchy.base_vertex_count();
-    trial.levels = hierarchy.levels();
-    trial.sr_vertices = hierarchy.total_vertex_count();
-    auto encoded = encode_mesh(hierarchy, trial_positions(in, i), o);
+    trial.base_vertices = sr.hierarchy.base_vertex_count();
+    trial.levels = sr.hierarchy.levels();
+    trial.sr_vertices = sr.hierarchy.total_vertex_count();
+    auto encoded = encode_mesh(sr.hierarchy, sr.positions, o);
     if (!encoded) {
       // A budget below this SR mesh's fixed part (another one may fit), or an alternative the
       // encoder refuses: the others still count. The codec's own SR mesh must code.
       const bool budget = encoded.error().code == ErrorCode::kBudgetTooSmall;
-      if (i == 0 && !budget) return encoded.error();
+      if (!measure || (i == 0 && !budget)) return encoded.error();
       if (budget && trial.base_vertices < over_budget_base) {
         over_budget = encoded.error();
         over_budget_base = trial.base_vertices;
@@ -188,17 +171,18 @@ Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const Dista
       continue;
     }
     trial.bytes = encoded->file.size();
-    const TriMesh reconstruction = finest_mesh(encoded->hierarchy, encoded->reconstruction);
-    auto index = SurfaceIndex::build(reconstruction, "reconstruction");
-    Result<DistanceReport> d =
-        index ? surface_distance(in.original, *input_index, reconstruction, *index, metric)
-              : Result<DistanceReport>(index.error());
-    // Unmeasured (it cannot happen to a mesh the encoder accepted): kept only if nothing else is.
-    if (d)
-      trial.psnr_input_db = d->psnr_db;
-    else
-      trial.unmeasured = d.error().message;
-    const double psnr = d ? d->psnr_db : -INFINITY;
+    double psnr = -INFINITY;  // unmeasured (it cannot happen to a mesh the encoder accepted):
+    if (measure) {            // kept only if nothing else is
+      const TriMesh reconstruction = finest_mesh(encoded->hierarchy, encoded->reconstruction);
+      auto index = SurfaceIndex::build(reconstruction, "reconstruction");
+      Result<DistanceReport> d =
+          index ? surface_distance(in.original, *input_index, reconstruction, *index, metric)
+                : Result<DistanceReport>(index.error());
+      if (d)
+        psnr = trial.psnr_input_db = d->psnr_db;
+      else
+        trial.unmeasured = d.error().message;
+    }
     best.trials.push_back(std::move(trial));
     if (!chosen || psnr > best_psnr) {
       chosen = true;

@@ -55,11 +55,11 @@ struct BestEncoding {
     std::string unmeasured;      // why a coded file has no PSNR (the metric's message)
   };
   EncodedMesh encoded;
-  std::vector<Trial> trials;  // the SR mesh of `in` first, then its alternatives
-  size_t chosen = 0;          // index into trials (trial_hierarchy, trial_positions)
+  std::vector<Trial> trials;  // one per SR mesh coded, in the order of SrInput::sr_meshes
+  size_t chosen = 0;          // index into trials and into SrInput::sr_meshes
 };
-// Encodes the SR mesh of `in` with `o`. When `in` has alternatives (the base search) and `o`
-// has a byte budget, encodes each of them too and keeps the file whose reconstruction comes
+// Encodes the SR mesh of `in` with `o`. When `in` has more (the base search) and `o` has a
+// byte budget, encodes each of them too and keeps the file whose reconstruction comes
 // nearest the input: the larger PSNR of the symmetric surface distance with `metric`, which
 // depends on the meshes, the sample count and the seed only, so the choice does not depend on
 // the threads; a tie keeps the earlier. `input_index`: the input's SurfaceIndex, if the caller
@@ -75,9 +75,6 @@ Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const Dista
 // converged RMS on meshes of up to 75 k faces, and 0.5 samples a face within 1.6 % (0.14 dB);
 // two files closer than that are about as good as each other.
 DistanceOptions base_search_metric(int threads);
-// The SR mesh of trial `index` (0: in.hierarchy and in.positions, then the alternatives).
-const SrHierarchy& trial_hierarchy(const SrInput& in, size_t index);
-std::span<const Vec3d> trial_positions(const SrInput& in, size_t index);
 // The JSON of the trials ("base_search": one object per SR mesh tried, "chosen": true on one).
 nlohmann::json trials_json(const BestEncoding& best);
 

@@ -89,10 +89,10 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
   if (detected && policy == RemeshPolicy::kAuto && detected->hierarchy.levels() < kMinCodecLevels)
     detected = make_error(ErrorCode::kNotSemiRegular, path + ": too few levels to code as is");
   if (detected) {
-    in.hierarchy = std::move(detected->hierarchy);
-    in.positions.resize(in.hierarchy.total_vertex_count());
-    for (uint32_t v = 0; v < in.positions.size(); ++v)
-      in.positions[v] = in.original.positions[detected->input_vertex[v]];
+    SrMesh& sr = in.sr_meshes.emplace_back(SrMesh{std::move(detected->hierarchy), {}});
+    sr.positions.resize(sr.hierarchy.total_vertex_count());
+    for (uint32_t v = 0; v < sr.positions.size(); ++v)
+      sr.positions[v] = in.original.positions[detected->input_vertex[v]];
     return in;
   }
   if (detected.error().code != ErrorCode::kNotSemiRegular) return detected.error();
@@ -119,13 +119,12 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
     clear_progress();
     return remeshed.error();
   }
-  in.hierarchy = std::move(remeshed->hierarchy);
-  in.positions = std::move(remeshed->positions);
+  in.sr_meshes.push_back({std::move(remeshed->hierarchy), std::move(remeshed->positions)});
   in.remeshed = true;
   in.crease_angle_degrees = remeshed->report.crease_angle_degrees;
-  const int levels = in.hierarchy.levels();
+  const int levels = in.sr().hierarchy.levels();
   // The codec's base as it came out (a bound the user gave may have kept more than the target).
-  const uint32_t base = in.hierarchy.base_vertex_count();
+  const uint32_t base = in.sr().hierarchy.base_vertex_count();
   uint32_t previous = 0;  // the base of the last alternative (0: none yet)
   // One bar per remeshing, each named. terminal_progress keeps the pointer: string literals.
   static constexpr const char* kSearchLabels[] = {"remesh, base/4: ", "remesh, base/2: "};
@@ -145,7 +144,7 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
     // A remeshing that fails (say, a base too small for the input's genus) only drops out.
     if (auto other = remesh(in.original, smaller, path)) {
       previous = other->hierarchy.base_vertex_count();
-      in.alternatives.push_back({std::move(other->hierarchy), std::move(other->positions)});
+      in.sr_meshes.push_back({std::move(other->hierarchy), std::move(other->positions)});
     }
   }
   clear_progress();

@@ -19,12 +19,12 @@ struct SrMesh {
 };
 
 struct SrInput {
-  TriMesh original;       // the file as read
-  SrHierarchy hierarchy;  // the SR mesh: the input as it is, or remeshed with the codec's base
-  std::vector<Vec3d> positions;  // hierarchy order
-  // The base search's other remeshings (smaller bases at one level more), coded instead of the
-  // SR mesh above when one of them comes nearer the input under the byte budget (encode_best).
-  std::vector<SrMesh> alternatives;
+  TriMesh original;  // the file as read
+  // First the SR mesh (the input as it is, or remeshed with the codec's base), then the base
+  // search's other remeshings, coded instead when one comes nearer the input under the byte
+  // budget (encode_best).
+  std::vector<SrMesh> sr_meshes;
+  const SrMesh& sr() const { return sr_meshes.front(); }
   bool remeshed = false;
   double crease_angle_degrees = 0;  // the remeshing's creases (after its automatic choice)
   double seconds_read = 0, seconds_detect = 0, seconds_remesh = 0;  // remesh: all remeshings
@@ -75,7 +75,7 @@ inline constexpr uint32_t kMinSearchBaseVertices = 16;
 // Reads `path`; SR meshes are used as they are, others remeshed with `options` (base size
 // codec_base_vertices when 0; a progress bar on a terminal), as `policy` says. With
 // `base_search`, and when `options` leave the base size and the levels automatic, also the
-// alternatives of the base search (a remeshing that fails is left out).
+// base search's SR meshes (a remeshing that fails is left out).
 Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options,
                               RemeshPolicy policy = RemeshPolicy::kAuto,
                               const ReadOptions& read = {}, bool base_search = false);
