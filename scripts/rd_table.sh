@@ -13,7 +13,7 @@ meshes="$build/data-cache/data/meshes"
 # and levels where the codec's automatic choice remeshes worse. camel.off is an SR mesh of one
 # level: coded as it is, and remeshed.
 runs=(
-  "armadillo|armadillo|--base-vertices 1500 --levels 4"
+  "armadillo|armadillo|"
   "bunny00|bunny00|"
   "lion-head|lion-head|--base-vertices 500 --levels 4 --base-max-error 0.5"
   "elephant|elephant|"
@@ -77,9 +77,9 @@ print("mesh with srwave at each rate (`srwave encode` with a budget of bpv × in
 print("bytes), decodes each file and measures it, and codes the *original input* with Draco")
 print("(Debian libdraco-dev 1.5.5, Edgebreaker, speed 0) at 6 to 14 quantisation bits, measured")
 print("the same way. Rows with the codec's automatic base size also remesh to a quarter and a half")
-print("of that base at one level more, and each rate keeps the SR mesh whose file comes nearest the")
-print("input, as `srwave encode` does under a budget (the base search, docs/codec.md; the SR meshes")
-print("chosen are listed below the tables).\n")
+print("of that base at one level more and to twice it at its levels, and each rate keeps the SR mesh")
+print("whose file comes nearest the input, as `srwave encode` does under a budget (the base search,")
+print("docs/codec.md; the SR meshes chosen are listed below the tables).\n")
 print("Regenerate this page, `docs/rd/*.csv` and `docs/rd/*.png` with `scripts/rd_table.sh`; it")
 print("builds and runs, with the samples of `build/data-cache/data/meshes/`:\n")
 print("```sh")

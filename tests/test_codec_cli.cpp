@@ -223,10 +223,10 @@ TEST(CodecCli, IrregularInputIsRemeshedFirst) {
 }
 
 // The base search under a byte budget: the codec's SR mesh, then a quarter and a half of its
-// base at one level more. Fandisk at 8 bits per input vertex keeps the alternative (116 base
-// vertices at 6 levels, as the rate of docs/rd.md does with --transform auto): the file is the
-// one nearest the input, the same with any --threads, and what a decoder gives of it measures as
-// the search said; off, the first SR mesh's file.
+// base at one level more and twice it at its levels. Fandisk at 8 bits per input vertex keeps the
+// alternative (116 base vertices at 6 levels, as the rate of docs/rd.md does with --transform
+// auto): the file is the one nearest the input, the same with any --threads, and what a decoder
+// gives of it measures as the search said; off, the first SR mesh's file.
 TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
   const std::string dir = testing::temp_dir(), input = sample_mesh("fandisk.off");
   const std::string srw = dir + "/search.srw";
@@ -239,11 +239,15 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
   const int levels = trials[0]["levels"];
   const uint32_t base = trials[0]["base_vertices"];
   size_t best = 0, chosen_count = 0;
+  // Fandisk's quarter base stops at the error bound above half the base: no half.
+  ASSERT_EQ(trials.size(), 3u) << enc.out;
   for (size_t i = 0; i < trials.size(); ++i) {
     if (i > 0) {
-      EXPECT_EQ(trials[i]["levels"], levels + 1);
-      // The error bound may keep more base vertices than the target, never fewer.
-      EXPECT_GE(trials[i]["base_vertices"].get<uint32_t>(), base / (i == 1 ? 4 : 2));
+      // The smaller target at one level more, the larger at the codec's levels. The error bound
+      // may keep more base vertices than the target, never fewer.
+      const bool larger = i + 1 == trials.size();
+      EXPECT_EQ(trials[i]["levels"], levels + (larger ? 0 : 1));
+      EXPECT_GE(trials[i]["base_vertices"].get<uint32_t>(), larger ? 2 * base : base / 4);
     }
     ASSERT_FALSE(trials[i]["bytes"].is_null()) << enc.out;
     EXPECT_LE(trials[i]["bytes"].get<double>(), j["input"]["vertices"].get<double>());  // 8 bpv
@@ -287,9 +291,10 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
 }
 
 // The base search at the budget's edges (elephant: its quarter base stops at the error bound
-// above half the base, so there is one alternative). A budget below the codec's fixed part that
-// the smaller base fits: coded with it, and refused with the search off; below every fixed part,
-// the message names the smallest. No budget, or an explicit base size: one SR mesh. An explicit
+// above half the base, so there is one smaller alternative, and one larger). A budget below the
+// codec's fixed part that the smaller base fits: coded with it, and refused with the search off;
+// below every fixed part, the message names the smallest. No budget, or an explicit base size: one
+// SR mesh. An explicit
 // --base-max-error 0 leaves the smaller base unbounded: its target is met exactly.
 TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
   const std::string dir = testing::temp_dir(), input = sample_mesh("elephant.off");
@@ -302,9 +307,11 @@ TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
   const auto fits = encode({"--bytes", "1300", "--json"});
   ASSERT_EQ(fits.exit_code, 0) << fits.err;
   const auto f = nlohmann::json::parse(fits.out);
-  ASSERT_EQ(f["base_search"].size(), 2u) << fits.out;
-  EXPECT_TRUE(f["base_search"][0]["bytes"].is_null());
-  EXPECT_NE(f["base_search"][0]["refused"].get<std::string>().find(fixed), std::string::npos);
+  ASSERT_EQ(f["base_search"].size(), 3u) << fits.out;
+  for (size_t over : {0, 2}) {  // the codec's base and twice it
+    EXPECT_TRUE(f["base_search"][over]["bytes"].is_null());
+    EXPECT_NE(f["base_search"][over]["refused"].get<std::string>().find(fixed), std::string::npos);
+  }
   EXPECT_TRUE(f["base_search"][1]["chosen"].get<bool>());
   EXPECT_EQ(f["base_vertices"], f["base_search"][1]["base_vertices"]);
   EXPECT_LE(f["bytes"].get<int>(), 1300);

@@ -158,7 +158,7 @@ TEST(RdCli, IrregularInputIsRemeshedOnceAndHasAFloor) {
 // With the automatic base size each rate codes the SR mesh of the base search nearest the input
 // (sr_input.h); the floor is the nearest SR mesh's. Off: the first SR mesh at every rate. At 4
 // bits per input vertex only elephant's smaller base fits (docs/rd.md), so the search codes that
-// rate with it and off skips it.
+// rate with it and off skips it; at 16 the larger base comes nearest.
 TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
   const std::string csv = temp_dir() + "/search.csv";
   for (const std::string search : {"on", "off"}) {
@@ -168,13 +168,16 @@ TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     const auto& meshes = j["base_search"];
-    // On: a quarter and a half of the base; elephant's quarter stops at the error bound above
-    // the half, which would give that base again, so the half is not remeshed.
-    ASSERT_EQ(meshes.size(), search == "on" ? 2u : 1u);
+    // On: a quarter and a half of the base, then twice it; elephant's quarter stops at the
+    // error bound above the half, which would give that base again, so the half is not remeshed.
+    ASSERT_EQ(meshes.size(), search == "on" ? 3u : 1u);
     if (search == "on") {
-      EXPECT_EQ(meshes[1]["levels"].get<int>(), meshes[0]["levels"].get<int>() + 1);
-      EXPECT_GE(2 * meshes[1]["base_vertices"].get<uint32_t>(),
-                meshes[0]["base_vertices"].get<uint32_t>());
+      const int levels = meshes[0]["levels"];
+      const uint32_t base = meshes[0]["base_vertices"];
+      EXPECT_EQ(meshes[1]["levels"].get<int>(), levels + 1);
+      EXPECT_GE(2 * meshes[1]["base_vertices"].get<uint32_t>(), base);
+      EXPECT_EQ(meshes[2]["levels"].get<int>(), levels);
+      EXPECT_GE(meshes[2]["base_vertices"].get<uint32_t>(), 2 * base);
     }
     EXPECT_EQ(meshes[0]["base_vertices"], j["sr"]["base_vertices"]);
     double best_floor = -1;
@@ -193,6 +196,8 @@ TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
         EXPECT_EQ(row["base_vertices"], meshes[0]["base_vertices"]);
       } else if (row["param"] == "4") {
         EXPECT_EQ(row["base_vertices"], meshes[1]["base_vertices"]);
+      } else {  // 16 bits per input vertex: the larger base's lower floor pays (docs/rd.md)
+        EXPECT_EQ(row["base_vertices"], meshes[2]["base_vertices"]);
       }
     }
     EXPECT_EQ(rows, search == "on" ? 2u : 1u);

@@ -59,13 +59,13 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "remeshing: base complex vertices [default: V / 64 of the input's V vertices "
                   "(at least 64, at most V / 4), doubled up to V / 4 while the base is farther "
                   "than 1.5 % of the bbox diagonal from an input vertex; under a budget also "
-                  "a quarter and a half of it, --base-search]")
+                  "a quarter, a half and twice it, --base-search]")
       ->check(CLI::Range(4u, 1u << 24));
   sub->add_option("--base-max-error", a->base_max_error,
                   "remeshing: no base collapse may leave an input vertex farther than this from "
                   "the base, in % of the bbox diagonal (keeps thin parts; 0: no bound) [default: "
                   "none for the codec's base, unlike srwave remesh, whose automatic base size "
-                  "takes 0.5; 0.5 for the base search's]")
+                  "takes 0.5; 0.5 for the base search's smaller bases]")
       ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--creases", a->creases,
                   "DEG: crease patches, base edges whose faces bend by more than DEG degrees "
@@ -82,9 +82,10 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
   sub->add_option("--base-search", a->base_search,
                   "under a byte budget, when the input is remeshed with the automatic base size "
                   "and levels: also remesh to a quarter and a half of that base size at one "
-                  "level more (error bound 0.5 % unless --base-max-error is given), code each SR "
-                  "mesh and keep the file nearest the input (1.5-3x the remeshing time, each SR "
-                  "mesh coded and measured); off: the automatic base only")
+                  "level more (error bound 0.5 % unless --base-max-error is given) and to twice "
+                  "it at its levels, code each SR mesh and keep the file nearest the input (2-4x "
+                  "the remeshing time, each SR mesh coded and measured); off: the automatic base "
+                  "only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
   add_triangulate_flag(sub, a->read);

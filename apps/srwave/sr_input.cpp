@@ -125,25 +125,27 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
   const int levels = in.sr().hierarchy.levels();
   // The codec's base as it came out (a bound the user gave may have kept more than the target).
   const uint32_t base = in.sr().hierarchy.base_vertex_count();
-  uint32_t previous = 0;  // the base of the last alternative (0: none yet)
-  // One bar per remeshing, each named. terminal_progress keeps the pointer: string literals.
-  static constexpr const char* kSearchLabels[] = {"remesh, base/4: ", "remesh, base/2: "};
-  static_assert(std::size(kSearchLabels) == std::size(kSearchBaseDivisors));
-  for (size_t d = 0; d < std::size(kSearchBaseDivisors); ++d) {
-    const uint32_t divisor = kSearchBaseDivisors[d];
-    if (!search || levels + 1 > kMaxLevels) break;
-    if (base / divisor < kMinSearchBaseVertices) continue;
+  const uint32_t input_vertices = static_cast<uint32_t>(in.original.vertex_count());
+  uint32_t previous = 0;  // the base of the last smaller alternative (0: none yet)
+  for (const BaseSearchTarget& target : kBaseSearchTargets) {
+    if (!search) break;
+    const uint64_t wanted = uint64_t{base} * target.numerator / target.denominator;
+    const bool smaller = wanted < base;
+    if (levels + target.extra_levels > kMaxLevels || wanted < kMinSearchBaseVertices ||
+        wanted > input_vertices / kMaxSearchBaseFraction)
+      continue;
     // The collapses run in one order whatever the target, so when the error bound stopped the
     // smaller target's base at or above this target, this target would give that base again.
-    if (previous >= base / divisor) continue;
-    RemeshOptions smaller = options;
-    smaller.base_vertices = base / divisor;
-    smaller.levels = levels + 1;
-    if (smaller.base_max_error < 0) smaller.base_max_error = kDefaultBaseMaxError;  // not given
-    if (own_progress) smaller.progress = terminal_progress(kSearchLabels[d]);
+    if (smaller && previous >= wanted) continue;
+    RemeshOptions other_options = options;
+    other_options.base_vertices = static_cast<uint32_t>(wanted);
+    other_options.levels = levels + target.extra_levels;
+    if (target.error_bound && other_options.base_max_error < 0)  // not given
+      other_options.base_max_error = kDefaultBaseMaxError;
+    if (own_progress) other_options.progress = terminal_progress(target.label);
     // A remeshing that fails (say, a base too small for the input's genus) only drops out.
-    if (auto other = remesh(in.original, smaller, path)) {
-      previous = other->hierarchy.base_vertex_count();
+    if (auto other = remesh(in.original, other_options, path)) {
+      if (smaller) previous = other->hierarchy.base_vertex_count();
       in.sr_meshes.push_back({std::move(other->hierarchy), std::move(other->positions)});
     }
   }

@@ -61,16 +61,32 @@ CLI::Validator crease_angle_validator();
 // afford: the bytes it takes starve the details. So the input is also remeshed to a quarter and to
 // a half of that base size at one level more (for the targets, the same SR size and twice it),
 // both with the remesher's error bound kDefaultBaseMaxError unless the user gave one (it keeps
-// the thin parts that a small base would give away, and may keep more vertices than the target),
-// and the codec keeps the file that comes nearest the input (encode_best in codec_cli.h).
+// the thin parts that a small base would give away, and may keep more vertices than the target).
+// At high rates the opposite holds: a base twice the codec's, at its levels, lowers the
+// remeshing floor and the finest coefficients' energy (it takes the codec's own bound). The
+// codec keeps the file that comes nearest the input (encode_best in codec_cli.h).
 // Measured with `srwave rd` and the default options (ratio to Draco's bytes at its 8- / 10-bit
-// PSNR): camel 0.610 / 0.764 -> <= 0.298 / 0.725, homer 0.462 / 0.695 -> 0.334 / 0.630;
-// docs/codec.md, encoder step 1, and docs/rd_sweep.md.
-// Ascending targets: the skip rule in load_sr_input needs the smaller target first.
-inline constexpr uint32_t kSearchBaseDivisors[] = {4, 2};  // load_sr_input labels them too
+// PSNR): camel 0.610 / 0.764 -> <= 0.298 / 0.725, homer 0.462 / 0.695 -> 0.334 / 0.630 (the
+// smaller bases); armadillo's 10-bit ratio 0.758 -> 0.648, elephant's 5.142 -> 1.717 (the
+// larger); docs/codec.md, encoder step 1, and docs/rd_sweep.md.
+struct BaseSearchTarget {
+  uint32_t numerator, denominator;  // of the codec's base size
+  int extra_levels;                 // over the codec's levels
+  bool error_bound;                 // kDefaultBaseMaxError when the user gave no bound
+  const char* label;                // of its progress bar (terminal_progress keeps the pointer)
+};
+// The smaller targets ascending: the skip rule in load_sr_input needs the smaller first.
+inline constexpr BaseSearchTarget kBaseSearchTargets[] = {
+    {1, 4, 1, true, "remesh, base/4: "},
+    {1, 2, 1, true, "remesh, base/2: "},
+    {2, 1, 0, false, "remesh, base*2: "},
+};
 // Smaller bases are not tried: only inputs of under 256 vertices (whose codec base is V / 4 <
 // 64) get such targets, and so coarse a base no longer carries their shape.
 inline constexpr uint32_t kMinSearchBaseVertices = 16;
+// Nor larger ones than half the input's vertices: such a base is most of the input, coded by
+// Draco at the base precision (elephant: 1024 of 2775 vertices still gains at 10 bits).
+inline constexpr uint32_t kMaxSearchBaseFraction = 2;
 
 // Reads `path`; SR meshes are used as they are, others remeshed with `options` (base size
 // codec_base_vertices when 0; a progress bar on a terminal), as `policy` says. With
