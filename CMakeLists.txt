@@ -56,9 +56,11 @@ add_library(srwave_mesh
   src/mesh/creases.cpp
   src/mesh/checksum.cpp
   src/mesh/shapes.cpp
-  src/mesh/triangulate.cpp)
+  src/mesh/triangulate.cpp
+  src/mesh/repair.cpp)
 target_include_directories(srwave_mesh PUBLIC include PRIVATE src)
-# CGAL only for triangulating polygon faces on load (ReadOptions::triangulate_polygons).
+# CGAL only for triangulating polygon faces on load (ReadOptions::triangulate_polygons) and the
+# repair (ReadOptions::repair).
 target_link_libraries(srwave_mesh PUBLIC fmt::fmt PRIVATE CGAL::CGAL)
 
 # Quality metrics (surface distance, MSDM2): only meshes below them.

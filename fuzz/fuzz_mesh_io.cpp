@@ -1,6 +1,7 @@
 // libFuzzer target: the mesh readers on arbitrary bytes, each format in turn (the first byte's
-// low two bits), with polygons triangulated when its bit 2 is set. They must return
-// a mesh or an error, never crash, hang or read out of bounds (run with ASan/UBSan).
+// low two bits), with polygons triangulated when its bit 2 is set and the mesh repaired when its
+// bit 3 is. They must return a mesh or an error, never crash, hang or read out of bounds (run
+// with ASan/UBSan).
 #include <unistd.h>
 
 #include <cstdint>
@@ -23,7 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::fwrite(data + 1, 1, size - 1, f);
     std::fclose(f);
   }
-  auto mesh = srwave::read_mesh(path, {.triangulate_polygons = (data[0] & 4) != 0});
+  auto mesh = srwave::read_mesh(
+      path, {.triangulate_polygons = (data[0] & 4) != 0, .repair = (data[0] & 8) != 0});
   if (mesh.ok()) {
     // Whatever the reader accepts, the later stages' entry points must handle.
     (void)srwave::find_face_defects(*mesh);

@@ -136,7 +136,7 @@ void add_distance_command(CLI::App& app, CommandList& commands) {
                   "worker threads, 0 = all cores (the result does not depend on it)")
       ->default_val(0)
       ->check(CLI::NonNegativeNumber);
-  add_triangulate_flag(sub, args->read);
+  add_read_flags(sub, args->read);
   sub->add_flag("--json", args->json, "print the report as JSON");
   sub->add_option("--map", args->map,
                   "write TEST with per-vertex colours for its distance to REF, blue (0) to red "

@@ -143,7 +143,7 @@ void add_info_command(CLI::App& app, CommandList& commands) {
                   "remesh and encode judges them at 45)")
       ->capture_default_str()
       ->check(CLI::Range(0.001, 179.999));
-  add_triangulate_flag(sub, options->read);
+  add_read_flags(sub, options->read);
   sub->add_flag("--json", options->json, "Print JSON");
   commands.push_back({sub, [options] { return run_info(*options); }});
 }

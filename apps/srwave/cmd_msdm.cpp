@@ -67,7 +67,7 @@ void add_msdm_command(CLI::App& app, CommandList& commands) {
   sub->add_option("--threads", args->threads, "worker threads, 0 = all cores")
       ->default_val(0)
       ->check(CLI::NonNegativeNumber);
-  add_triangulate_flag(sub, args->read);
+  add_read_flags(sub, args->read);
   sub->add_flag("--json", args->json, "print the report as JSON");
   sub->add_option(
       "--map", args->map,

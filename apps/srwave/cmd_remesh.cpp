@@ -226,7 +226,7 @@ void add_remesh_command(CLI::App& app, CommandList& commands) {
                 "capture of input vertices the SR surface misses)");
   sub->add_flag("--no-evaluate", args->no_evaluate,
                 "skip the error, normal-share and face checks (faster)");
-  add_triangulate_flag(sub, args->read);
+  add_read_flags(sub, args->read);
   sub->add_flag("--json", args->json, "print the report as JSON");
   commands.push_back({sub, [args] { return run_remesh(*args); }});
 }

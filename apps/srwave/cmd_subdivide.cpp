@@ -51,7 +51,7 @@ void add_subdivide_command(CLI::App& app, CommandList& commands) {
   sub->add_option("--scheme", options->scheme, "Position of the new vertices")
       ->check(CLI::IsMember({"midpoint", "butterfly"}))
       ->capture_default_str();
-  add_triangulate_flag(sub, options->read);
+  add_read_flags(sub, options->read);
   commands.push_back({sub, [options] { return run_subdivide(*options); }});
 }
 

@@ -88,7 +88,7 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
-  add_triangulate_flag(sub, a->read);
+  add_read_flags(sub, a->read);
   sub->add_option("--threads", a->threads, "worker threads, 0 = all cores")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);

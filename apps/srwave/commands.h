@@ -2,11 +2,13 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "srwave/mesh_io.h"
+#include "srwave/repair.h"
 #include "srwave/result.h"
 
 namespace srwave::cli {
@@ -23,10 +25,20 @@ struct Command {
 };
 using CommandList = std::vector<Command>;
 
-// --triangulate on a command that reads input meshes (ReadOptions::triangulate_polygons).
-inline void add_triangulate_flag(CLI::App* sub, ReadOptions& options) {
+// --triangulate and --repair on a command that reads input meshes (ReadOptions), and the note
+// a repair that changed something prints.
+inline void add_read_flags(CLI::App* sub, ReadOptions& options) {
   sub->add_flag("--triangulate", options.triangulate_polygons,
                 "split the input's polygon faces into triangles (else they are an error)");
+  sub->add_flag("--repair", options.repair,
+                "orient the input's faces consistently and split its non-manifold vertices and "
+                "edges (CGAL's orient_polygon_soup; else such a mesh is an error where a "
+                "manifold is needed)");
+  options.on_repair = [](const std::string& path, const RepairReport& report) {
+    if (report.changed())
+      std::fprintf(stderr, "srwave: note: %s: repaired: %s\n", path.c_str(),
+                   describe(report).c_str());
+  };
 }
 
 // Prints "srwave: <message>" on one line to stderr and returns the exit status for the error.

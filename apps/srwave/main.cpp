@@ -5,9 +5,22 @@
 #include "commands.h"
 
 namespace srwave::cli {
+namespace {
+
+// Set once the command is known: it offers --repair (add_read_flags) and it was not given.
+// Every non-manifold error of such a command then names the flag, whichever stage found the
+// problem (the topology check before remeshing, or build_connectivity when the codec commands
+// look for subdivision connectivity first and subdivide builds its hierarchy).
+bool repair_hint = false;
+
+}  // namespace
 
 int report_error(const Error& error) {
-  std::fprintf(stderr, "srwave: %s\n", error.message.c_str());
+  const bool hint = repair_hint && error.code == ErrorCode::kNonManifold &&
+                    error.message.find("--repair") == std::string::npos;
+  std::fprintf(
+      stderr, "srwave: %s%s\n", error.message.c_str(),
+      hint ? "; --repair orients the faces and splits non-manifold vertices and edges" : "");
   const bool usage =
       error.code == ErrorCode::kInvalidArgument || error.code == ErrorCode::kBudgetTooSmall;
   return usage ? kExitUsage : kExitBadData;
@@ -41,6 +54,8 @@ int main(int argc, char** argv) {
   }
   for (const Command& command : commands) {
     if (command.app->parsed()) {
+      const CLI::Option* repair = command.app->get_option_no_throw("--repair");
+      repair_hint = repair != nullptr && repair->count() == 0;
       try {
         return command.run();
       } catch (const std::bad_alloc&) {

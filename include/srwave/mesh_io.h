@@ -2,12 +2,14 @@
 // Loading validates what every later stage relies on: indices in range, finite coordinates,
 // triangles only (polygons are refused, or triangulated when asked). Degenerate and duplicate faces
 // are counted (see find_face_defects) rather than rejected, since they are common in real files;
-// topology checks come with topology.h.
+// topology checks come with topology.h, and the opt-in repair with repair.h (ReadOptions::repair).
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "srwave/mesh.h"
+#include "srwave/repair.h"
 #include "srwave/result.h"
 
 namespace srwave {
@@ -17,6 +19,12 @@ struct ReadOptions {
   // a 2D constrained Delaunay triangulation in the polygon's best-fit plane, or CGAL's
   // minimal-area hole filling for a polygon far from planar. Off: a polygon face is an error.
   bool triangulate_polygons = false;
+  // After reading (and triangulating), the mesh is made an oriented manifold (repair_mesh in
+  // repair.h); a mesh that cannot be is an error. Off: the mesh as the file has it.
+  bool repair = false;
+  // Called with the path and what the repair did (also when nothing changed): the library
+  // prints nothing, its caller may.
+  std::function<void(const std::string& path, const RepairReport& report)> on_repair = nullptr;
 };
 // Polygons of more corners are refused even with triangulate_polygons: CGAL's searches for a
 // polygon far from planar grow fast (scripts/polygon_stress.py spiral: 4096 corners took 20 s and

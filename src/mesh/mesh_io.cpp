@@ -111,7 +111,12 @@ Result<TriMesh> read_mesh(const std::string& path, const ReadOptions& options) {
   auto bytes = read_file_bytes(path);
   if (!bytes) return bytes.error();
   if (bytes->empty()) return fail(path, ErrorCode::kParse, "empty file");
-  return reader(path, std::string_view(bytes->data(), bytes->size()), options);
+  auto mesh = reader(path, std::string_view(bytes->data(), bytes->size()), options);
+  if (!mesh || !options.repair) return mesh;
+  auto report = repair_mesh(*mesh, path);
+  if (!report) return report.error();
+  if (options.on_repair) options.on_repair(path, *report);
+  return mesh;
 }
 
 Status write_mesh(const std::string& path, const TriMesh& mesh, const WriteOptions& options) {
