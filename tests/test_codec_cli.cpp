@@ -224,9 +224,10 @@ TEST(CodecCli, IrregularInputIsRemeshedFirst) {
 
 // The base search under a byte budget: the codec's SR mesh, then a quarter and a half of its
 // base at one level more and twice it at its levels. Fandisk at 8 bits per input vertex keeps the
-// alternative (116 base vertices at 6 levels, as the rate of docs/rd.md does with --transform
-// auto): the file is the one nearest the input, the same with any --threads, and what a decoder
-// gives of it measures as the search said; off, the first SR mesh's file.
+// quarter (116 base vertices at 6 levels, as the rate of docs/rd.md does with --transform auto;
+// twice the base, 202 at 5 levels, comes farther): the file is the one nearest the input, the same
+// with any --threads, and what a decoder gives of it measures as the search said; off, the first SR
+// mesh's file.
 TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
   const std::string dir = testing::temp_dir(), input = sample_mesh("fandisk.off");
   const std::string srw = dir + "/search.srw";
@@ -235,7 +236,6 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
   ASSERT_EQ(enc.exit_code, 0) << enc.err;
   const auto j = nlohmann::json::parse(enc.out);
   const auto& trials = j["base_search"];
-  ASSERT_GE(trials.size(), 2u) << enc.out;
   const int levels = trials[0]["levels"];
   const uint32_t base = trials[0]["base_vertices"];
   size_t best = 0, chosen_count = 0;
@@ -247,7 +247,10 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
       // may keep more base vertices than the target, never fewer.
       const bool larger = i + 1 == trials.size();
       EXPECT_EQ(trials[i]["levels"], levels + (larger ? 0 : 1));
-      EXPECT_GE(trials[i]["base_vertices"].get<uint32_t>(), larger ? 2 * base : base / 4);
+      if (larger)  // no bound: the target is met
+        EXPECT_EQ(trials[i]["base_vertices"].get<uint32_t>(), 2 * base);
+      else
+        EXPECT_GE(trials[i]["base_vertices"].get<uint32_t>(), base / 4);
     }
     ASSERT_FALSE(trials[i]["bytes"].is_null()) << enc.out;
     EXPECT_LE(trials[i]["bytes"].get<double>(), j["input"]["vertices"].get<double>());  // 8 bpv
@@ -257,7 +260,7 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
   }
   EXPECT_EQ(chosen_count, 1u);
   EXPECT_TRUE(trials[best]["chosen"].get<bool>());
-  EXPECT_NE(best, 0u) << enc.out;  // the alternative comes nearer the input
+  EXPECT_EQ(best, 1u) << enc.out;  // the quarter comes nearer the input
   EXPECT_EQ(j["levels"], trials[best]["levels"]);
   EXPECT_EQ(j["base_vertices"], trials[best]["base_vertices"]);
   EXPECT_EQ(j["bytes"], trials[best]["bytes"]);
@@ -294,8 +297,8 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
 // above half the base, so there is one smaller alternative, and one larger). A budget below the
 // codec's fixed part that the smaller base fits: coded with it, and refused with the search off;
 // below every fixed part, the message names the smallest. No budget, or an explicit base size: one
-// SR mesh. An explicit
-// --base-max-error 0 leaves the smaller base unbounded: its target is met exactly.
+// SR mesh. An explicit --base-max-error 0 leaves the smaller bases unbounded: their targets are met
+// exactly, so the half is remeshed too, and the larger base takes the same bound.
 TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
   const std::string dir = testing::temp_dir(), input = sample_mesh("elephant.off");
   const auto encode = [&](std::vector<std::string> extra) {
@@ -337,8 +340,14 @@ TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
   const auto unbounded = encode({"--bytes", "1300", "--base-max-error", "0", "--json"});
   ASSERT_EQ(unbounded.exit_code, 0) << unbounded.err;
   const auto u = nlohmann::json::parse(unbounded.out)["base_search"];
-  ASSERT_GE(u.size(), 2u);
-  EXPECT_EQ(u[1]["base_vertices"].get<uint32_t>(), u[0]["base_vertices"].get<uint32_t>() / 4);
+  ASSERT_EQ(u.size(), 4u) << unbounded.out;
+  const uint32_t base = u[0]["base_vertices"];
+  const int levels = u[0]["levels"];
+  const uint32_t targets[] = {base / 4, base / 2, 2 * base};
+  for (size_t i = 1; i < 4; ++i) {
+    EXPECT_EQ(u[i]["base_vertices"].get<uint32_t>(), targets[i - 1]) << i;
+    EXPECT_EQ(u[i]["levels"].get<int>(), levels + (i < 3)) << i;
+  }
 }
 
 // A mesh of polygons (CGAL's double torus of quads): refused with a hint, encoded and decoded

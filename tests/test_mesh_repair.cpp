@@ -155,6 +155,26 @@ TEST(MeshRepair, TwoClosedMeshesOnOneVertexAreSplit) {
   }
 }
 
+// A face repeated, either way round, inside a closed surface: removed, so no edge is cut (CGAL
+// would cut all three of its edges: a hole and two loose triangles).
+TEST(MeshRepair, RepeatedFacesAreRemoved) {
+  const TriMesh good = shapes::sphere(2);
+  TriMesh m = good;
+  m.triangles.push_back(flipped(good.triangles[5]));
+  m.triangles.insert(m.triangles.begin() + 9, good.triangles[3]);
+  ASSERT_GT(topology(m).non_manifold_edges, 0u);
+  auto r = repair_mesh(m);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  expect_oriented_manifold(m);
+  EXPECT_EQ(r->removed_duplicate_faces, 2u);
+  EXPECT_EQ(r->reoriented_faces, 0u);
+  EXPECT_EQ(r->added_vertices, 0u);
+  EXPECT_EQ(m.positions, good.positions);
+  EXPECT_EQ(m.triangles, good.triangles);
+  EXPECT_EQ(topology(m).components, 1u);
+  EXPECT_EQ(describe(*r), "2 duplicate faces removed");
+}
+
 TEST(MeshRepair, ThreeTrianglesOnOneEdge) {
   TriMesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
@@ -167,6 +187,7 @@ TEST(MeshRepair, ThreeTrianglesOnOneEdge) {
   EXPECT_EQ(topology(m).components, 3u);
   EXPECT_EQ(r->split_vertices, 2u);
   EXPECT_EQ(r->added_vertices, 4u);
+  EXPECT_EQ(r->reoriented_faces, 0u);  // three pieces, each its own majority
   EXPECT_EQ(m.positions.size(), 9u);
   EXPECT_EQ(m.triangles[0], (Tri{0, 1, 2}));
 }
@@ -354,7 +375,8 @@ TEST(MeshRepairCli, RemeshNeedsRepairForAMisorientedFile) {
 TEST(MeshRepair, RandomSoupsBecomeOrientedManifolds) {
   // Random triangles over a few vertices (non-manifold edges and vertices, disagreeing and
   // repeated faces, degenerate ones): always an oriented manifold, each face still its input
-  // face up to the copies, with its first corner first. (20000 such soups, none refused.)
+  // face up to the copies, with its first corner first, but for the repeats of an earlier face's
+  // three vertices, which are removed. (20000 such soups, none refused.)
   std::mt19937 rng(1);
   for (int iteration = 0; iteration < 2000; ++iteration) {
     TriMesh m;
@@ -363,18 +385,31 @@ TEST(MeshRepair, RandomSoupsBecomeOrientedManifolds) {
     const uint32_t nf = 1 + rng() % 30;
     for (uint32_t f = 0; f < nf; ++f)
       m.triangles.push_back({uint32_t(rng() % nv), uint32_t(rng() % nv), uint32_t(rng() % nv)});
-    const TriMesh before = m;
+    // The faces that stay: all but a non-degenerate face whose vertices an earlier one has (a
+    // mesh already an oriented manifold, such as two faces back to back, is left as it is).
+    const TopologyReport t0 = topology(m);
+    const bool good = t0.manifold && t0.oriented;
+    std::vector<Tri> kept, seen;
+    for (const Tri& t : m.triangles) {
+      Tri key = t;
+      std::sort(key.begin(), key.end());
+      const bool degenerate = key[0] == key[1] || key[1] == key[2];
+      if (!good && !degenerate && std::find(seen.begin(), seen.end(), key) != seen.end()) continue;
+      if (!degenerate) seen.push_back(key);
+      kept.push_back(t);
+    }
     auto r = repair_mesh(m);
     ASSERT_TRUE(r.ok()) << r.error().message;
     const TopologyReport t = topology(m);
     ASSERT_TRUE(t.manifold && t.oriented) << iteration;
     ASSERT_EQ(m.positions.size(), nv + r->added_vertices);
-    ASSERT_EQ(m.triangles.size(), before.triangles.size());
+    ASSERT_EQ(m.triangles.size(), kept.size());
+    ASSERT_EQ(r->removed_duplicate_faces, nf - kept.size());
     size_t reversed = 0;
     for (size_t f = 0; f < m.triangles.size(); ++f) {
       Tri back;  // the input vertex of each corner (positions are distinct: x is the index)
       for (int k = 0; k < 3; ++k) back[k] = static_cast<uint32_t>(m.positions[m.triangles[f][k]].x);
-      const Tri& in = before.triangles[f];
+      const Tri& in = kept[f];
       ASSERT_TRUE(back == in || back == flipped(in)) << iteration << " face " << f;
       reversed += back != in;
     }

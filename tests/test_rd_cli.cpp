@@ -177,7 +177,7 @@ TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
       EXPECT_EQ(meshes[1]["levels"].get<int>(), levels + 1);
       EXPECT_GE(2 * meshes[1]["base_vertices"].get<uint32_t>(), base);
       EXPECT_EQ(meshes[2]["levels"].get<int>(), levels);
-      EXPECT_GE(meshes[2]["base_vertices"].get<uint32_t>(), 2 * base);
+      EXPECT_EQ(meshes[2]["base_vertices"].get<uint32_t>(), 2 * base);  // no bound: met
     }
     EXPECT_EQ(meshes[0]["base_vertices"], j["sr"]["base_vertices"]);
     double best_floor = -1;

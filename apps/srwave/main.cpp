@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   for (const Command& command : commands) {
     if (command.app->parsed()) {
       const CLI::Option* repair = command.app->get_option_no_throw("--repair");
-      repair_hint = repair != nullptr && repair->count() == 0;
+      repair_hint = repair != nullptr && !repair->as<bool>();  // --repair=false counts as not given
       try {
         return command.run();
       } catch (const std::bad_alloc&) {

@@ -130,7 +130,7 @@ Result<SrInput> load_sr_input(const std::string& path, RemeshOptions options, Re
   for (const BaseSearchTarget& target : kBaseSearchTargets) {
     if (!search) break;
     const uint64_t wanted = uint64_t{base} * target.numerator / target.denominator;
-    const bool smaller = wanted < base;
+    const bool smaller = target.smaller();
     if (levels + target.extra_levels > kMaxLevels || wanted < kMinSearchBaseVertices ||
         wanted > input_vertices / kMaxSearchBaseFraction)
       continue;

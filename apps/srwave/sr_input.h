@@ -3,6 +3,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstddef>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -19,7 +21,7 @@ struct SrMesh {
 };
 
 struct SrInput {
-  TriMesh original;  // the file as read
+  TriMesh original;  // the file as read (and repaired, under --repair: ReadOptions::repair)
   // First the SR mesh (the input as it is, or remeshed with the codec's base), then the base
   // search's other remeshings, coded instead when one comes nearer the input under the byte
   // budget (encode_best).
@@ -74,6 +76,7 @@ struct BaseSearchTarget {
   int extra_levels;                 // over the codec's levels
   bool error_bound;                 // kDefaultBaseMaxError when the user gave no bound
   const char* label;                // of its progress bar (terminal_progress keeps the pointer)
+  constexpr bool smaller() const { return numerator < denominator; }
 };
 // The smaller targets ascending: the skip rule in load_sr_input needs the smaller first.
 inline constexpr BaseSearchTarget kBaseSearchTargets[] = {
@@ -81,11 +84,21 @@ inline constexpr BaseSearchTarget kBaseSearchTargets[] = {
     {1, 2, 1, true, "remesh, base/2: "},
     {2, 1, 0, false, "remesh, base*2: "},
 };
+static_assert([] {
+  for (size_t i = 1; i < std::size(kBaseSearchTargets); ++i) {
+    const BaseSearchTarget &a = kBaseSearchTargets[i - 1], &b = kBaseSearchTargets[i];
+    if (a.smaller() && b.smaller() && a.numerator * b.denominator >= b.numerator * a.denominator)
+      return false;
+  }
+  return true;
+}());
 // Smaller bases are not tried: only inputs of under 256 vertices (whose codec base is V / 4 <
 // 64) get such targets, and so coarse a base no longer carries their shape.
 inline constexpr uint32_t kMinSearchBaseVertices = 16;
-// Nor larger ones than half the input's vertices: such a base is most of the input, coded by
-// Draco at the base precision (elephant: 1024 of 2775 vertices still gains at 10 bits).
+// Nor larger ones than half the input's vertices (such a base would be most of the input). The
+// codec's base is at most V / 4, so this only stops a target over a base that a bound the user
+// gave held above V / 4; twice the automatic base is always tried (elephant: 1024 of its 2775
+// vertices, which still gains at 10 bits).
 inline constexpr uint32_t kMaxSearchBaseFraction = 2;
 
 // Reads `path`; SR meshes are used as they are, others remeshed with `options` (base size

@@ -10,6 +10,7 @@
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/assertions.h>
 
+#include <algorithm>
 #include <array>
 #include <numeric>
 #include <vector>
@@ -30,7 +31,12 @@ std::string count(size_t n, const char* one, const char* many) {
 std::string describe(const RepairReport& r) {
   if (!r.changed()) return "nothing changed";
   std::string out;
-  if (r.reoriented_faces > 0) out = count(r.reoriented_faces, "face", "faces") + " reoriented";
+  if (r.removed_duplicate_faces > 0)
+    out = count(r.removed_duplicate_faces, "duplicate face", "duplicate faces") + " removed";
+  if (r.reoriented_faces > 0) {
+    if (!out.empty()) out += ", ";
+    out += count(r.reoriented_faces, "face", "faces") + " reoriented";
+  }
   if (r.added_vertices > 0) {
     if (!out.empty()) out += ", ";
     out += fmt::format("{} split ({} added)", count(r.split_vertices, "vertex", "vertices"),
@@ -40,22 +46,34 @@ std::string describe(const RepairReport& r) {
 }
 
 Result<RepairReport> repair_mesh(TriMesh& mesh, const std::string& name) {
-  SRWAVE_TRY(check_mesh_arrays(mesh, name));
+  SRWAVE_TRY(check_mesh_arrays(mesh, name));  // also the vertex limit
   const size_t nv = mesh.positions.size();
-  if (nv > io_detail::kMaxVertices)
-    return make_error(ErrorCode::kLimit, fmt::format("{}: {} vertices, above the limit of {}", name,
-                                                     nv, io_detail::kMaxVertices));
   const auto vertex_count = static_cast<uint32_t>(nv);
   const TopologyReport before = analyze_topology(mesh.triangles, vertex_count);
   if (before.manifold && before.oriented) return RepairReport{};
 
   // The soup CGAL sees: the faces without a repeated corner (degenerate ones stay as they are,
-  // outside the topology, as analyze_topology treats them).
+  // outside the topology, as analyze_topology treats them), each once. A second face on the
+  // same three vertices (in either orientation) would put three faces on each of its edges, and
+  // CGAL would cut them all: a hole and two loose triangles. So it is removed; the first stays.
+  const auto faces_in_file = static_cast<uint32_t>(mesh.triangles.size());
+  std::vector<char> duplicate(faces_in_file, 0);
+  {
+    std::vector<std::pair<Tri, uint32_t>> sorted;  // corners ascending, face
+    for (uint32_t f = 0; f < faces_in_file; ++f) {
+      Tri t = mesh.triangles[f];
+      std::sort(t.begin(), t.end());
+      if (t[0] != t[1] && t[1] != t[2]) sorted.push_back({t, f});
+    }
+    std::sort(sorted.begin(), sorted.end());
+    for (size_t i = 1; i < sorted.size(); ++i)
+      if (sorted[i].first == sorted[i - 1].first) duplicate[sorted[i].second] = 1;
+  }
   std::vector<uint32_t> kept;
   std::vector<std::array<size_t, 3>> soup;
-  for (uint32_t f = 0; f < mesh.triangles.size(); ++f) {
+  for (uint32_t f = 0; f < faces_in_file; ++f) {
     const Tri& t = mesh.triangles[f];
-    if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0]) continue;
+    if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0] || duplicate[f]) continue;
     kept.push_back(f);
     soup.push_back({t[0], t[1], t[2]});
   }
@@ -118,6 +136,8 @@ Result<RepairReport> repair_mesh(TriMesh& mesh, const std::string& name) {
     reversed_in[component[i]] += reversed[i];
   }
   RepairReport report;
+  report.removed_duplicate_faces =
+      static_cast<size_t>(std::count(duplicate.begin(), duplicate.end(), 1));
   for (size_t i = 0; i < nk; ++i) {
     if (2 * reversed_in[component[i]] > faces_in[component[i]]) reversed[i] = !reversed[i];
     report.reoriented_faces += reversed[i];
@@ -136,6 +156,12 @@ Result<RepairReport> repair_mesh(TriMesh& mesh, const std::string& name) {
     for (size_t v = nv; v < origin.size(); ++v) mesh.colors.push_back(mesh.colors[origin[v]]);
   }
   for (size_t i = 0; i < nk; ++i) mesh.triangles[kept[i]] = oriented(i);
+  if (report.removed_duplicate_faces > 0) {
+    uint32_t out = 0;
+    for (uint32_t f = 0; f < faces_in_file; ++f)
+      if (!duplicate[f]) mesh.triangles[out++] = mesh.triangles[f];
+    mesh.triangles.resize(out);
+  }
   return report;
 }
 
