@@ -31,9 +31,9 @@ inline void add_read_flags(CLI::App* sub, ReadOptions& options) {
   sub->add_flag("--triangulate", options.triangulate_polygons,
                 "split the input's polygon faces into triangles (else they are an error)");
   sub->add_flag("--repair", options.repair,
-                "orient the input's faces consistently and split its non-manifold vertices and "
-                "edges (CGAL's orient_polygon_soup; else such a mesh is an error where a "
-                "manifold is needed)");
+                "orient the input's faces consistently, drop its repeated faces and split its "
+                "non-manifold vertices and edges (CGAL's orient_polygon_soup; else such a mesh "
+                "is an error where a manifold is needed)");
   options.on_repair = [](const std::string& path, const RepairReport& report) {
     if (report.changed())
       std::fprintf(stderr, "srwave: note: %s: repaired: %s\n", path.c_str(),

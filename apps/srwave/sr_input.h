@@ -69,7 +69,7 @@ CLI::Validator crease_angle_validator();
 // codec keeps the file that comes nearest the input (encode_best in codec_cli.h).
 // Measured with `srwave rd` and the default options (ratio to Draco's bytes at its 8- / 10-bit
 // PSNR): camel 0.610 / 0.764 -> <= 0.298 / 0.725, homer 0.462 / 0.695 -> 0.334 / 0.630 (the
-// smaller bases); armadillo's 10-bit ratio 0.758 -> 0.648, elephant's 5.142 -> 1.717 (the
+// smaller bases); armadillo's 10-bit ratio 0.758 -> 0.648, elephant's 5.142 -> 1.720 (the
 // larger); docs/codec.md, encoder step 1, and docs/rd_sweep.md.
 struct BaseSearchTarget {
   uint32_t numerator, denominator;  // of the codec's base size
