@@ -25,6 +25,8 @@ samples=build-fuzz/data-cache/data/meshes
 # Polygons, triangulated (bit 2 of the first byte): an OFF of quads, an OFF of 9-gons.
 { printf '\x04'; cat "$samples/cube_quad.off"; } >"$corpus/mesh/cube_quad"
 { printf '\x04'; cat "$samples/mpi.off"; } >"$corpus/mesh/mpi"
+# Repaired (bit 3): two tetrahedra on one vertex, one face flipped, one repeated.
+{ printf '\x08'; cat fuzz/seeds/bowtie_flipped.off; } >"$corpus/mesh/bowtie_flipped"
 # An SR mesh in hierarchy order (srwave subdivide cube.off --levels 2 --scheme midpoint).
 { printf '\x01'; cat fuzz/seeds/cube_sr2.obj; } >"$corpus/mesh/cube_sr2"
 build-fuzz/fuzz/fuzz_mesh_io -max_total_time="$seconds" -max_len=65536 "$corpus/mesh"
