@@ -68,6 +68,7 @@ add_library(srwave_metrics
   src/metrics/surface_index.cpp
   src/metrics/bvh_build.cpp
   src/metrics/surface_distance.cpp
+  src/metrics/vertex_psnr.cpp
   src/metrics/curvature.cpp
   src/metrics/msdm2.cpp)
 target_include_directories(srwave_metrics PRIVATE src)
@@ -115,7 +116,6 @@ add_library(srwave_patch src/patch/patch_transform.cpp)
 target_include_directories(srwave_patch PRIVATE src)
 target_link_libraries(srwave_patch PUBLIC srwave_wavelet)
 
-# Codec: embedded entropy coding of coefficient streams (docs/codec.md).
 # Codec: entropy coding, base mesh (Draco), container, rate allocation (docs/codec.md). Every
 # src/codec/*.cpp belongs to it.
 file(GLOB SRWAVE_CODEC_SOURCES CONFIGURE_DEPENDS src/codec/*.cpp)

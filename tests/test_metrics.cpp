@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "shapes.h"
@@ -77,6 +78,24 @@ double rms_between(const TriMesh& a, const TriMesh& b) {
   auto r = surface_distance(a, b);
   EXPECT_TRUE(r.ok());
   return r->rms;
+}
+
+// The vertex PSNR: half the vertices moved by d (RMS d / sqrt 2) against REF's box diagonal; the
+// same positions give +inf; a peak given is used as it is.
+TEST(VertexPsnr, KnownOffsetsAndThePeak) {
+  std::vector<Vec3d> ref = {{0, 0, 0}, {3, 0, 0}, {0, 4, 0}, {0, 0, 12}};
+  std::vector<Vec3d> test = ref;
+  const double d = 0.01;
+  test[1].x += d;
+  test[3].y -= d;
+  const double diagonal = 13;  // sqrt(3^2 + 4^2 + 12^2)
+  EXPECT_NEAR(vertex_psnr_db(ref, test), 20 * std::log10(diagonal / (d / std::sqrt(2.0))), 1e-9);
+  EXPECT_NEAR(vertex_psnr_db(ref, test, 1.0), 20 * std::log10(1.0 / (d / std::sqrt(2.0))), 1e-9);
+  EXPECT_EQ(vertex_psnr_db(ref, ref), std::numeric_limits<double>::infinity());
+  // The peak is REF's box: a TEST vertex far outside it does not raise it (RMS 100 / 2).
+  test = ref;
+  test[0] = {100, 0, 0};
+  EXPECT_NEAR(vertex_psnr_db(ref, test), 20 * std::log10(diagonal / 50), 1e-9);
 }
 
 TEST(SurfaceDistance, MeshAgainstItselfIsZero) {

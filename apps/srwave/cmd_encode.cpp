@@ -11,6 +11,7 @@
 #include "srwave/file_util.h"
 #include "srwave/mesh_codec.h"
 #include "srwave/mesh_io.h"
+#include "srwave/metrics.h"
 
 namespace srwave::cli {
 namespace {
@@ -24,14 +25,6 @@ struct EncodeArgs : CodecArgs {
   bool json = false, no_table = false;
   bool no_psnr = false;  // skip the reconstruction the PSNR is measured on (same file, faster)
 };
-
-double vertex_psnr(std::span<const Vec3d> a, std::span<const Vec3d> b) {
-  double sum = 0;
-  for (size_t i = 0; i < a.size(); ++i) sum += squared_norm(a[i] - b[i]);
-  const double rms = std::sqrt(sum / double(std::max<size_t>(a.size(), 1)));
-  const double diagonal = bounding_box(std::vector<Vec3d>(b.begin(), b.end())).diagonal();
-  return rms > 0 ? 20 * std::log10(diagonal / rms) : INFINITY;
-}
 
 int run_encode(const EncodeArgs& a) {
   const int budgets = (a.bpv > 0) + (a.bytes > 0) + (a.psnr > 0);
@@ -71,7 +64,7 @@ int run_encode(const EncodeArgs& a) {
   const bool searched = best->trials.size() > 1;
   // The base search reconstructs every file it measures; --no-psnr still reports no PSNR.
   const bool measured = !a.no_psnr && !e.reconstruction.empty();
-  const double psnr = measured ? vertex_psnr(e.reconstruction, e.sr_positions) : NAN;
+  const double psnr = measured ? vertex_psnr_db(e.sr_positions, e.reconstruction) : NAN;
   const double bpv = 8.0 * double(e.file.size()) / double(in->original.vertex_count());
   if (a.json) {
     nlohmann::json j = encoded_json(e);

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "srwave/vec3.h"
@@ -31,6 +32,6 @@ struct BoundingBox {
 };
 
 // Bounding box of all positions (of an empty mesh: zero box).
-BoundingBox bounding_box(const std::vector<Vec3d>& positions);
+BoundingBox bounding_box(std::span<const Vec3d> positions);
 
 }  // namespace srwave

@@ -89,6 +89,12 @@ struct DistanceReport {
   std::vector<double> test_vertex_distance;  // per TEST vertex: distance to REF (on request)
 };
 
+// Vertex PSNR of TEST against REF, the same vertices in the same order: 20 log10(diagonal / RMS
+// of the vertex distances), +inf when they coincide; the peak is `diagonal`, or REF's bounding
+// box's. What the codec's --psnr target and "PSNR against the SR mesh" measure.
+double vertex_psnr_db(std::span<const Vec3d> ref, std::span<const Vec3d> test, double diagonal);
+double vertex_psnr_db(std::span<const Vec3d> ref, std::span<const Vec3d> test);
+
 // Symmetric surface distance between REF and TEST (Aspert et al. 2002; Cignoni et al. 1998).
 Result<DistanceReport> surface_distance(const TriMesh& ref, const TriMesh& test,
                                         const DistanceOptions& options = {});

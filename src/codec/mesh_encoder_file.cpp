@@ -10,6 +10,7 @@
 #include "codec/mesh_encoder.h"
 #include "srwave/container.h"
 #include "srwave/format.h"
+#include "srwave/metrics.h"
 
 namespace srwave::codec {
 namespace {
@@ -72,13 +73,6 @@ Status validate(const SrHierarchy& h, std::span<const Vec3d> positions, const En
       o.transform != WaveletTransform::kAuto)
     return make_error(ErrorCode::kInvalidArgument, "unknown wavelet transform");
   return Ok{};
-}
-
-double psnr_of(std::span<const Vec3d> a, std::span<const Vec3d> b, double diagonal) {
-  double sum = 0;
-  for (size_t i = 0; i < a.size(); ++i) sum += squared_norm(a[i] - b[i]);
-  const double rms = std::sqrt(sum / double(std::max<size_t>(a.size(), 1)));
-  return rms > 0 ? 20 * std::log10(diagonal / rms) : INFINITY;
 }
 
 }  // namespace
@@ -254,7 +248,7 @@ Status MeshEncoder::encode_coefficient_streams(BasePrecision precision, uint64_t
 Result<uint64_t> MeshEncoder::psnr_budget(EncodedMesh* out) {
   auto full = assemble(UINT64_MAX, out);
   if (!full) return full.error();
-  const double best = psnr_of(out->reconstruction, target_, diagonal_);
+  const double best = vertex_psnr_db(target_, out->reconstruction, diagonal_);
   if (best < o_.target_psnr)
     return make_error(ErrorCode::kInvalidArgument,
                       fmt::format("a PSNR of {:.2f} dB is above the {:.2f} dB the quantisation "
@@ -264,7 +258,7 @@ Result<uint64_t> MeshEncoder::psnr_budget(EncodedMesh* out) {
   while (hi - lo > std::max<uint64_t>(16, hi / 256)) {
     const uint64_t mid = lo + (hi - lo) / 2;
     auto trial = assemble(mid, out);
-    if (trial && psnr_of(out->reconstruction, target_, diagonal_) >= o_.target_psnr)
+    if (trial && vertex_psnr_db(target_, out->reconstruction, diagonal_) >= o_.target_psnr)
       hi = mid;
     else
       lo = mid;

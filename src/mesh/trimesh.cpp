@@ -36,7 +36,7 @@ double BoundingBox::diagonal() const {
   return norm(max - min);
 }
 
-BoundingBox bounding_box(const std::vector<Vec3d>& positions) {
+BoundingBox bounding_box(std::span<const Vec3d> positions) {
   if (positions.empty()) return {};
   constexpr double inf = std::numeric_limits<double>::infinity();
   BoundingBox box{{inf, inf, inf}, {-inf, -inf, -inf}};
