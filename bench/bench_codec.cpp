@@ -50,6 +50,7 @@
 #include "srwave/hierarchy.h"
 #include "srwave/mesh_codec.h"
 #include "srwave/mesh_io.h"
+#include "srwave/metrics.h"
 #include "srwave/remesh.h"
 #include "srwave/wavelet.h"
 
@@ -190,10 +191,7 @@ EncodeOptions mesh_encode_options() {
 }
 
 double psnr(std::span<const Vec3d> a, std::span<const Vec3d> b) {
-  double sum = 0;
-  for (size_t i = 0; i < a.size(); ++i) sum += squared_norm(a[i] - b[i]);
-  const double diagonal = bounding_box(std::vector<Vec3d>(b.begin(), b.end())).diagonal();
-  return 20 * std::log10(diagonal / std::sqrt(sum / double(a.size())));
+  return vertex_psnr_db(b, a);
 }
 
 struct MeshFixture {

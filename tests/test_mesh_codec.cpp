@@ -43,10 +43,11 @@ std::span<const uint8_t> bytes_of(const std::string& s) {
   return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
 }
 
+// Computed here, apart from the library's vertex_psnr_db, as an independent check.
 double psnr(std::span<const Vec3d> a, std::span<const Vec3d> b) {
   double sum = 0;
   for (size_t i = 0; i < a.size(); ++i) sum += squared_norm(a[i] - b[i]);
-  const double diagonal = bounding_box(std::vector<Vec3d>(b.begin(), b.end())).diagonal();
+  const double diagonal = bounding_box(b).diagonal();
   return 20 * std::log10(diagonal / std::sqrt(sum / a.size()));
 }
 

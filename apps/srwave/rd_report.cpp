@@ -59,7 +59,7 @@ struct TempFolder {
 
 }  // namespace
 
-// log(bytes) interpolated linearly in PSNR between the two srwave points around `psnr`; the
+// log(bytes) interpolated linearly in PSNR between the two srwave points around Draco's; the
 // first crossing of the curve in order of bytes.
 void find_crossing(const std::vector<const RdPoint*>& curve, Match& m) {
   const double target = m.draco->psnr_input;

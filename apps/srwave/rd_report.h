@@ -21,7 +21,7 @@ struct RdPoint {
   std::string param;  // srwave: the asked bits per input vertex ("full": no budget); draco: bits
   uint64_t bytes = 0;
   double bpv = 0;               // bits per vertex of the original input
-  double psnr_input = 0;        // surface distance against the original input
+  double psnr_input = 0;        // dB, of the surface distance against the original input
   double hausdorff_rel = 0;     // against the input, fraction of its bbox diagonal
   double psnr_sr = kRdNaN;      // srwave: vertex PSNR against the SR mesh it coded
   double decode_deviation = 0;  // srwave: max |decoded - encoder's reconstruction| / diagonal
@@ -42,7 +42,8 @@ struct Match {
   bool floor_limited = false;  // Draco's PSNR is above the remeshing floor
 };
 
-// Fills `m` from srwave's points in order of bytes: log(bytes) interpolated linearly in PSNR
+// Sets m.reached, upper_bound, srwave_bytes and ratio (m.draco set, the other fields left) from
+// srwave's points in order of bytes: log(bytes) interpolated linearly in PSNR
 // between the two points around Draco's PSNR; the first crossing.
 void find_crossing(const std::vector<const RdPoint*>& curve, Match& m);
 

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "srwave/mesh.h"
@@ -89,9 +90,10 @@ struct DistanceReport {
   std::vector<double> test_vertex_distance;  // per TEST vertex: distance to REF (on request)
 };
 
-// Vertex PSNR of TEST against REF, the same vertices in the same order: 20 log10(diagonal / RMS
-// of the vertex distances), +inf when they coincide; the peak is `diagonal`, or REF's bounding
-// box's. What the codec's --psnr target and "PSNR against the SR mesh" measure.
+// Vertex PSNR of TEST against REF, the same vertices in the same order (equal sizes): 20
+// log10(diagonal / RMS of the vertex distances), +inf when they coincide (or are empty); the
+// peak is `diagonal`, or REF's bounding box's. What the codec's --psnr target and "PSNR against
+// the SR mesh" measure.
 double vertex_psnr_db(std::span<const Vec3d> ref, std::span<const Vec3d> test, double diagonal);
 double vertex_psnr_db(std::span<const Vec3d> ref, std::span<const Vec3d> test);
 
