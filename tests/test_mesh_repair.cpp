@@ -370,6 +370,16 @@ TEST(MeshRepairCli, RemeshNeedsRepairForAMisorientedFile) {
   const testing::CliResult info = testing::run_cli({"info", good, "--repair"});
   EXPECT_EQ(info.exit_code, 0) << info.err;
   EXPECT_EQ(info.err, "");
+  // A command that reads two meshes: one note for each repaired one, with its path.
+  const testing::CliResult d =
+      testing::run_cli({"distance", good, in, "--repair", "--samples", "2000"});
+  EXPECT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(d.err, fmt::format("srwave: note: {}: repaired: {} faces reoriented\n", in, flips));
+  // A command without --repair names no flag it does not have.
+  const testing::CliResult a = testing::run_cli({"analyze", in, "-o", dir + "/c.srwc"});
+  EXPECT_EQ(a.exit_code, 1) << a.err;  // bad data: the same non-manifold error, without the hint
+  EXPECT_NE(a.err.find("oriented"), std::string::npos) << a.err;
+  EXPECT_EQ(a.err.find("--repair"), std::string::npos) << a.err;
 }
 
 TEST(MeshRepair, RandomSoupsBecomeOrientedManifolds) {
