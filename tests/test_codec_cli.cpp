@@ -236,11 +236,11 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
   ASSERT_EQ(enc.exit_code, 0) << enc.err;
   const auto j = nlohmann::json::parse(enc.out);
   const auto& trials = j["base_search"];
+  // Fandisk's quarter base stops at the error bound above half the base: no half.
+  ASSERT_EQ(trials.size(), 3u) << enc.out;
   const int levels = trials[0]["levels"];
   const uint32_t base = trials[0]["base_vertices"];
   size_t best = 0, chosen_count = 0;
-  // Fandisk's quarter base stops at the error bound above half the base: no half.
-  ASSERT_EQ(trials.size(), 3u) << enc.out;
   for (size_t i = 0; i < trials.size(); ++i) {
     if (i > 0) {
       // The smaller target at one level more, the larger at the codec's levels. The error bound
