@@ -147,6 +147,26 @@ TEST(SurfaceDistance, ConcentricSpheresGiveDelta) {
   EXPECT_NEAR(r->bbox_diagonal, 2 * radius * std::sqrt(3.0), 1e-9);
 }
 
+// REF's index built once, for several TEST meshes: the same reports as building both.
+TEST(SurfaceDistance, WithTheReferenceIndexBuilt) {
+  const TriMesh ref = shapes::sphere(4, 1.0);
+  auto index = SurfaceIndex::build(ref, "REF");
+  ASSERT_TRUE(index.ok());
+  for (double radius : {1.01, 1.05}) {
+    const TriMesh test = shapes::sphere(3, radius);
+    auto both = surface_distance(ref, test);
+    auto once = surface_distance(ref, *index, test);
+    ASSERT_TRUE(both.ok() && once.ok());
+    EXPECT_EQ(once->rms, both->rms);
+    EXPECT_EQ(once->hausdorff, both->hausdorff);
+    EXPECT_EQ(once->psnr_db, both->psnr_db);
+    EXPECT_GT(once->rms, 0.5 * (radius - 1));
+  }
+  TriMesh bad = shapes::sphere(2, 1.0);
+  bad.positions[0].x = NAN;  // TEST's index refuses it
+  EXPECT_FALSE(surface_distance(ref, *index, bad).ok());
+}
+
 TEST(SurfaceDistance, DifferentConnectivityOfTheSameSurfaceIsSmall) {
   // Two tessellations of one sphere: the distance is the chordal error, well below the edge.
   auto r = surface_distance(shapes::sphere(4), shapes::sphere(5));

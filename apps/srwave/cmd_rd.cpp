@@ -96,13 +96,8 @@ int run_rd(const RdArgs& a) {
   if (!input_index)
     return report_error(
         make_error(input_index.error().code, a.input + ": " + input_index.error().message));
-  auto distance_to_input = [&](const TriMesh& test) -> Result<DistanceReport> {
-    auto index = SurfaceIndex::build(test, "TEST");
-    if (!index) return index.error();
-    return surface_distance(input, *input_index, test, *index, metric);
-  };
   auto measure = [&](const TriMesh& test, RdPoint& p) -> Status {
-    auto d = distance_to_input(test);
+    auto d = surface_distance(input, *input_index, test, metric);
     if (!d)
       return make_error(d.error().code,
                         fmt::format("{}: {} {}: {}", a.input, p.codec, p.param, d.error().message));
@@ -114,7 +109,8 @@ int run_rd(const RdArgs& a) {
   std::vector<double> floors;
   DistanceReport floor;
   for (const SrMesh& sr : sr_meshes) {
-    auto report = distance_to_input(finest_mesh(sr.hierarchy, sr.positions));
+    auto report =
+        surface_distance(input, *input_index, finest_mesh(sr.hierarchy, sr.positions), metric);
     if (!report)
       return report_error(
           make_error(report.error().code, a.input + ": SR mesh: " + report.error().message));

@@ -174,11 +174,8 @@ Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const Dista
     trial.bytes = encoded->file.size();
     double psnr = -INFINITY;  // unmeasured (it cannot happen to a mesh the encoder accepted):
     if (measure) {            // kept only if nothing else is
-      const TriMesh reconstruction = finest_mesh(encoded->hierarchy, encoded->reconstruction);
-      auto index = SurfaceIndex::build(reconstruction, "reconstruction");
-      Result<DistanceReport> d =
-          index ? surface_distance(in.original, *input_index, reconstruction, *index, metric)
-                : Result<DistanceReport>(index.error());
+      auto d = surface_distance(in.original, *input_index,
+                                finest_mesh(encoded->hierarchy, encoded->reconstruction), metric);
       if (d)
         psnr = trial.psnr_input_db = d->psnr_db;
       else

@@ -104,6 +104,9 @@ Result<DistanceReport> surface_distance(const TriMesh& ref, const TriMesh& test,
 Result<DistanceReport> surface_distance(const TriMesh& ref, const SurfaceIndex& ref_index,
                                         const TriMesh& test, const SurfaceIndex& test_index,
                                         const DistanceOptions& options = {});
+// The same with REF's index built (one reference against several meshes).
+Result<DistanceReport> surface_distance(const TriMesh& ref, const SurfaceIndex& ref_index,
+                                        const TriMesh& test, const DistanceOptions& options = {});
 
 // The samples surface_distance draws on a mesh: `count` area-uniform points, stratified by
 // triangle (triangle f gets round(count * cumulative area) steps), each triangle with its own

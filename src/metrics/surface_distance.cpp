@@ -205,6 +205,13 @@ Result<DistanceReport> surface_distance(const TriMesh& ref, const TriMesh& test,
 }
 
 Result<DistanceReport> surface_distance(const TriMesh& ref, const SurfaceIndex& ref_index,
+                                        const TriMesh& test, const DistanceOptions& options) {
+  auto test_index = SurfaceIndex::build(test, "TEST");
+  if (!test_index) return test_index.error();
+  return surface_distance(ref, ref_index, test, *test_index, options);
+}
+
+Result<DistanceReport> surface_distance(const TriMesh& ref, const SurfaceIndex& ref_index,
                                         const TriMesh& test, const SurfaceIndex& test_index,
                                         const DistanceOptions& options) {
   if (options.threads < 0) return make_error(ErrorCode::kInvalidArgument, "threads must be >= 0");
