@@ -28,7 +28,7 @@ python3 - "$tmp" "$codec_state" "$options" "$threads" "$min_vertices" > "$tmp/sw
 import json, sys
 folder, state, options, threads, min_vertices = sys.argv[1:6]
 sys.path.insert(0, "scripts")
-from sweep_page import print_refused, read_runs  # noqa: E402
+from sweep_page import print_refused, rates_by_sr_mesh, read_runs, sr_mesh_name  # noqa: E402
 
 done, failed = read_runs(folder)
 
@@ -55,11 +55,9 @@ for name in done:
             ratios[bits].append(r)
     remeshed = "remeshed" if j["input"].get("remeshed", True) else "as it is"
     # The base search's other SR meshes and the rates (bpv) that coded them.
-    searched = []
-    for m in j.get("base_search", [])[1:]:
-        rates = [r["param"] for r in j["rows"] if r["codec"] == "srwave"
-                 and (r["base_vertices"], r["levels"]) == (m["base_vertices"], m["levels"])]
-        searched.append(f"{m['base_vertices']} / {m['levels']}: {', '.join(rates) or 'none'}")
+    rates = rates_by_sr_mesh(j)
+    searched = [f"{sr_mesh_name(m)}: {', '.join(rates.get(sr_mesh_name(m), [])) or 'none'}"
+                for m in j.get("base_search", [])[1:]]
     rows.append(f"| {name} | {j['input']['vertices']} | {sr['vertices']} ({sr['base_vertices']}, "
                 f"{sr['levels']}) {remeshed} | {'; '.join(searched) or '-'} | "
                 f"{j['floor']['psnr_db']:.2f} | {c8} | {c10} |")

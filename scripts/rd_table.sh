@@ -41,6 +41,8 @@ for run in "${runs[@]}"; do
 done
 python3 - "$tmp" "$codec_state" "$common" "$threads" > "$tmp/rd.md" <<'PY'
 import json, re, sys
+sys.path.insert(0, "scripts")
+from sweep_page import rates_by_sr_mesh, sr_mesh_name  # noqa: E402
 folder, state, common, threads = sys.argv[1:5]
 rows = [line.rstrip("\n").split("=", 2) for line in open(f"{folder}/options")]
 mesh_of = {n: m for n, m, _ in rows}
@@ -156,14 +158,9 @@ for n, j in runs.items():
     meshes = j.get("base_search", [])
     if len(meshes) < 2:
         continue
-    tried = ", ".join(f"{m['base_vertices']} / {m['levels']} (floor {m['floor_psnr_db']:.2f} dB)"
-                      for m in meshes)
-    chosen = {}
-    for r in j["rows"]:
-        if r["codec"] == "srwave":
-            chosen.setdefault(f"{r['base_vertices']} / {r['levels']}", []).append(r["param"])
+    tried = ", ".join(f"{sr_mesh_name(m)} (floor {m['floor_psnr_db']:.2f} dB)" for m in meshes)
     print(f"- {n}: tried {tried}; " +
-          "; ".join(f"{m} at {', '.join(p)}" for m, p in chosen.items()))
+          "; ".join(f"{m} at {', '.join(p)}" for m, p in rates_by_sr_mesh(j).items()))
 
 print("\n## Curves\n")
 print("PSNR against the input (solid) and, for srwave, the vertex PSNR against the SR mesh it")
