@@ -492,6 +492,43 @@ TEST(BitplaneCoder, StreamStoppedEarlyIsAPrefixOfTheWholeOne) {
   }
 }
 
+// Pass by pass (what a budgeted encoder does): the keys count down one per pass, significance
+// (odd) before refinement (even) of each plane, one truncation point each, and a stream stopped
+// after a significance pass decodes at least what that point promises.
+TEST(BitplaneCoder, StreamCodedPassByPass) {
+  const Sample s = make_sample(1, 3, 0.01);
+  const QuantizerOptions q{.step = 2e-4};
+  auto whole = encode_coefficients(s.tree, s.coefficients, q);
+  ASSERT_TRUE(whole.ok());
+  const int passes = 2 * whole->planes;
+  for (int coded = 1; coded < passes; coded += 3) {
+    codec::StreamEncoder encoder;
+    ASSERT_TRUE(encoder.start(s.tree, s.coefficients, q).ok());
+    for (int k = 0; k < coded; ++k) {
+      const int key = encoder.next_pass();
+      ASSERT_EQ(key, passes - 1 - k);
+      EXPECT_EQ(encoder.next_plane(), key / 2);
+      encoder.code_pass();
+    }
+    EXPECT_EQ(encoder.next_pass(), passes - 1 - coded);
+    const EncodedCoefficients part = encoder.finish();
+    ASSERT_EQ(part.truncation_points.size(), size_t(1 + coded));
+    const TruncationPoint& last = part.truncation_points.back();
+    EXPECT_EQ(last.pass, coded % 2 ? PassKind::kSignificance : PassKind::kRefinement);
+    EXPECT_EQ(last.distortion, whole->truncation_points[coded].distortion);
+    auto dec = decode_coefficients(s.tree, part.bytes, q);
+    ASSERT_TRUE(dec.ok());
+    EXPECT_LE(squared_error(dec->coefficients, s.coefficients), last.distortion * 1.0233 + 1e-30);
+  }
+  // code_plane after a significance pass codes only the refinement pass left.
+  codec::StreamEncoder encoder;
+  ASSERT_TRUE(encoder.start(s.tree, s.coefficients, q).ok());
+  encoder.code_pass();
+  encoder.code_plane();
+  EXPECT_EQ(encoder.next_pass(), passes - 3);
+  EXPECT_EQ(encoder.finish().truncation_points.size(), 3u);
+}
+
 TEST(BitplaneCoder, GarbageNeverCrashes) {
   const Sample s = make_sample(0, 3, 0.01);
   const QuantizerOptions q{.step = 1e-3};

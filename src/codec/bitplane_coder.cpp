@@ -427,7 +427,8 @@ struct StreamEncoder::State {
   bool version3_coding = true;
   const uint32_t* neighbours = nullptr;  // pass_neighbours()
   bool quiet_groups = true;
-  int next = -1;
+  int next = -1;                 // plane of the next pass
+  bool refinement_next = false;  // its significance pass is coded
 
   void record(int plane, PassKind pass) {
     left -= io.reduction;
@@ -515,18 +516,33 @@ int StreamEncoder::next_plane() const {
   return s_ ? s_->next : -1;
 }
 
-void StreamEncoder::code_plane() {
+int StreamEncoder::next_pass() const {
+  if (!s_ || s_->next < 0) return -1;
+  return 2 * s_->next + (s_->refinement_next ? 0 : 1);
+}
+
+void StreamEncoder::code_pass() {
   State& st = *s_;
   const int p = st.next;
   if (p < 0) return;
   const PassContext x{*st.tree,    st.layout,          st.out.level_planes, st.plane_state,
                       st.contexts, st.version3_coding, st.neighbours,       st.quiet_groups};
-  uint32_t stop = 0;
-  significance_pass(st.io, x, p, stop);
-  st.record(p, PassKind::kSignificance);
+  uint32_t stop = 0;  // the encoder never stops
+  if (!st.refinement_next) {
+    significance_pass(st.io, x, p, stop);
+    st.record(p, PassKind::kSignificance);
+    st.refinement_next = true;
+    return;
+  }
   refinement_pass(st.io, x, p, stop);
   st.record(p, PassKind::kRefinement);
+  st.refinement_next = false;
   --st.next;
+}
+
+void StreamEncoder::code_plane() {
+  const int p = next_plane();
+  while (p >= 0 && next_plane() == p) code_pass();
 }
 
 uint64_t StreamEncoder::bytes_bound() const {

@@ -514,7 +514,7 @@ Result<StreamStatus> decode_coefficients_into(const CoefficientTree& tree,
                                               std::span<const uint32_t> slot, std::span<Vec3d> out,
                                               PlaneState& state, const Layout* layout = nullptr);
 
-// The encoder of one stream (encode_coefficients), plane by plane: a caller that needs only a
+// The encoder of one stream (encode_coefficients), pass by pass: a caller that needs only a
 // prefix (a file budget) stops coding where no allocation can reach.
 class StreamEncoder {
  public:
@@ -530,8 +530,12 @@ class StreamEncoder {
   Status start(const CoefficientTree& tree, std::span<const Vec3d> coefficients,
                const QuantizerOptions& quantizer, std::span<uint32_t> magnitudes = {},
                const Layout* layout = nullptr);
-  int next_plane() const;        // -1: every plane coded
-  void code_plane();             // the significance and refinement passes of next_plane()
+  int next_plane() const;  // plane of the next pass; -1: every plane coded
+  // The next pass, as an order key: 2 plane + 1 for a significance pass, 2 plane for a
+  // refinement pass (passes come in decreasing key order); -1: every plane coded.
+  int next_pass() const;
+  void code_pass();              // the next pass alone
+  void code_plane();             // the passes left of next_plane()
   uint64_t bytes_bound() const;  // a prefix that decodes everything coded so far
   const EncodedCoefficients& coded() const;  // truncation points so far (bytes: bounds)
   EncodedCoefficients finish();              // flushes the coder

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "codec/codec_payloads.h"
@@ -203,10 +204,12 @@ void MeshEncoder::closed_loop() {
   closed_loop_positions_ = true;
 }
 
-// Codes the streams plane by plane, all together, and stops (under a budget) once the budget's
-// allocation ends at least one whole plane before the end of every stream still open: the
-// passes after that cannot be taken (the weights make a plane's passes worth about the same per
-// byte in every stream, and later passes of a stream are worth less than earlier ones).
+// Codes the streams pass by pass, all together, and stops (under a budget) once the budget's
+// allocation leaves at least one nonempty pass uncut at the end of every stream still open: the
+// passes after that cannot be taken (the weights make a pass worth about the same per byte in
+// every stream, and later passes of a stream are worth less than earlier ones), and the pass
+// the allocation does not reach still offers its bytes to the base precision's choice and to
+// the partial segment.
 Status MeshEncoder::entropy_code(uint64_t max_bytes) {
   auto t = Clock::now();
   const size_t n = layouts_.size();
@@ -228,27 +231,27 @@ Status MeshEncoder::entropy_code(uint64_t max_bytes) {
       return make_error(e->code, e->code == ErrorCode::kLimit
                                      ? e->message + " (lower --quantization-bits)"
                                      : e->message);
-  // planes[s]: planes to code for stream s in this round.
-  auto code = [&](const std::vector<int>& planes) {
+  // passes[s]: passes to code for stream s in this round.
+  auto code = [&](const std::vector<int>& passes) {
     tbb::parallel_for(size_t{0}, n, [&](size_t s) {
-      for (int k = 0; k < planes[s] && coders[s].next_plane() >= 0; ++k) coders[s].code_plane();
+      for (int k = 0; k < passes[s] && coders[s].next_pass() >= 0; ++k) coders[s].code_pass();
     });
   };
-  std::vector<int> planes(n, 0);
+  std::vector<int> passes(n, 0);
   if (max_bytes == UINT64_MAX) {
-    planes.assign(n, 64);
-    code(planes);
+    passes.assign(n, std::numeric_limits<int>::max());
+    code(passes);
   } else {
     int top = -1;
-    for (const StreamEncoder& c : coders) top = std::max(top, c.next_plane());
-    for (int p = top; p >= 0; --p) {
+    for (const StreamEncoder& c : coders) top = std::max(top, c.next_pass());
+    for (int k = top; k >= 0; --k) {
       uint64_t total = 0;
       for (size_t s = 0; s < n; ++s) {
-        planes[s] = coders[s].next_plane() == p;
+        passes[s] = coders[s].next_pass() == k;
         total += coders[s].bytes_bound();
       }
       if (total >= max_bytes) break;
-      code(planes);
+      code(passes);
     }
     const uint64_t fixed = fixed_bytes() + n * (kChunkIndex + 2);
     const uint64_t budget = max_bytes > fixed ? max_bytes - fixed : 0;
@@ -259,14 +262,16 @@ Status MeshEncoder::entropy_code(uint64_t max_bytes) {
       const Allocation a = allocate(curves, budget);
       bool more = false;
       for (uint32_t s = 0; s < n; ++s) {
-        // The bytes at the end of the last plane but one (2 truncation points a plane).
+        // The bytes before the last nonempty pass.
         const auto& points = coders[s].coded().truncation_points;
-        const uint64_t margin = points.size() >= 3 ? points[points.size() - 3].bytes : 0;
-        planes[s] = coders[s].next_plane() >= 0 && a.stream_bytes(curves, s) > margin;
-        more = more || planes[s];
+        size_t k = points.size() - 1;
+        while (k > 0 && points[k - 1].bytes == points.back().bytes) --k;
+        const uint64_t margin = k > 0 ? points[k - 1].bytes : 0;
+        passes[s] = coders[s].next_pass() >= 0 && a.stream_bytes(curves, s) > margin;
+        more = more || passes[s];
       }
       if (!more) break;
-      code(planes);
+      code(passes);
     }
   }
   streams_.assign(n, {});
