@@ -534,9 +534,9 @@ class StreamEncoder {
   // The next pass, as an order key: 2 plane + 1 for a significance pass, 2 plane for a
   // refinement pass (passes come in decreasing key order); -1: every plane coded.
   int next_pass() const;
-  void code_pass();              // the next pass alone
-  void code_plane();             // the passes left of next_plane()
-  uint64_t bytes_bound() const;  // a prefix that decodes everything coded so far
+  void code_pass();                          // the next pass alone
+  void code_plane();                         // the passes left of next_plane()
+  uint64_t bytes_bound() const;              // a prefix that decodes everything coded so far
   const EncodedCoefficients& coded() const;  // truncation points so far (bytes: bounds)
   EncodedCoefficients finish();              // flushes the coder
 
