@@ -79,7 +79,7 @@ print("(automatic remeshing, base size, base search, creases and transform; one 
 print("needs at the PSNR Draco reaches with 8 and 10 quantisation bits, over Draco's bytes (the")
 print("issue's targets: at most 1/3 and 2/3; a bold ratio misses its target). `floor`: the")
 print("remeshing floor is below Draco's PSNR; `not reached`: the floor is above it, but no rate")
-print("measured reaches it (the whole stream codes the first SR mesh, whose floor may be lower);")
+print("measured reaches it (the whole stream, `full`, is the last rate);")
 print("`≤`: the lowest rate measured already passes Draco's PSNR. `base search`: the other SR")
 print("meshes (base vertices / levels; targets a quarter and a half of the base, and twice it)")
 print("that the base search remeshed, each with the rates (bpv) whose file it was (docs/codec.md,")

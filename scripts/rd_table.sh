@@ -80,7 +80,7 @@ print("bytes), decodes each file and measures it, and codes the *original input*
 print("(Debian libdraco-dev 1.5.5, Edgebreaker, speed 0) at 6 to 14 quantisation bits, measured")
 print("the same way. Rows with the codec's automatic base size also remesh to a quarter and a half")
 print("of that base at one level more and to twice it at its levels, and each rate keeps the SR mesh")
-print("whose file comes nearest the input, as `srwave encode` does under a budget (the base search,")
+print("whose file comes nearest the input, as `srwave encode` does (the base search,")
 print("docs/codec.md; the SR meshes chosen are listed below the tables).\n")
 print("Regenerate this page, `docs/rd/*.csv` and `docs/rd/*.png` with `scripts/rd_table.sh`; it")
 print("builds and runs, with the samples of `build/data-cache/data/meshes/`:\n")

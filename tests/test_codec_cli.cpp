@@ -330,13 +330,28 @@ TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
   EXPECT_EQ(none.exit_code, 2);
   EXPECT_GT(smallest(none.err), 600) << none.err;
   EXPECT_LT(smallest(none.err), smallest(refused.err)) << none.err << refused.err;
+  // No search under a PSNR target (against each SR mesh, so no common measure) or with a base
+  // size given.
   for (const std::vector<std::string>& extra :
-       {std::vector<std::string>{"--json"},
+       {std::vector<std::string>{"--psnr", "60", "--json"},
         std::vector<std::string>{"--bpv", "8", "--base-vertices", "200", "--json"}}) {
     auto plain = encode(extra);
     ASSERT_EQ(plain.exit_code, 0) << plain.err;
     EXPECT_EQ(nlohmann::json::parse(plain.out)["base_search"].size(), 1u);
   }
+  // Without a budget (the whole stream) the search applies too: the nearest file is kept.
+  const auto whole = encode({"--json"});
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  const auto w = nlohmann::json::parse(whole.out)["base_search"];
+  ASSERT_EQ(w.size(), 3u) << whole.out;
+  size_t nearest = 0;
+  for (size_t i = 0; i < w.size(); ++i) {
+    ASSERT_FALSE(w[i]["bytes"].is_null()) << whole.out;
+    if (w[i]["psnr_input_db"].get<double>() > w[nearest]["psnr_input_db"].get<double>())
+      nearest = i;
+  }
+  EXPECT_TRUE(w[nearest]["chosen"].get<bool>()) << whole.out;
+  EXPECT_NE(nearest, 0u) << whole.out;  // twice the base comes nearer than the codec's own
   const auto unbounded = encode({"--bytes", "1300", "--base-max-error", "0", "--json"});
   ASSERT_EQ(unbounded.exit_code, 0) << unbounded.err;
   const auto u = nlohmann::json::parse(unbounded.out)["base_search"];

@@ -31,7 +31,7 @@ int run_encode(const EncodeArgs& a) {
   if (budgets > 1)
     return report_error(
         make_error(ErrorCode::kInvalidArgument, "give at most one of --bpv, --bytes, --psnr"));
-  auto loaded = load_codec_input(a, a.bpv > 0 || a.bytes > 0);
+  auto loaded = load_codec_input(a, /*searched=*/a.psnr <= 0);
   if (!loaded) return report_error(loaded.error());
   const SrInput* in = &loaded->sr;
   EncodeOptions& o = loaded->encode;

@@ -73,7 +73,7 @@ int run_rd(const RdArgs& a) {
   if (!bpv_list) return report_error(bpv_list.error());
   auto bits_list = parse_list("--draco-bits", a.draco_bits, 1, 24, true);
   if (!bits_list) return report_error(bits_list.error());
-  auto loaded = load_codec_input(a, /*budgeted=*/true);  // --bpv holds at least one rate
+  auto loaded = load_codec_input(a, /*searched=*/true);
   if (!loaded) return report_error(loaded.error());
   const SrInput* in = &loaded->sr;
   const TriMesh& input = in->original;

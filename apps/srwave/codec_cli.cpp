@@ -58,8 +58,8 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
   sub->add_option("--base-vertices", a->base_vertices,
                   "remeshing: base complex vertices [default: V / 64 of the input's V vertices "
                   "(at least 64, at most V / 4), doubled up to V / 4 while the base is farther "
-                  "than 1.5 % of the bbox diagonal from an input vertex; under a budget also "
-                  "a quarter, a half and twice it, --base-search]")
+                  "than 1.5 % of the bbox diagonal from an input vertex; unless --psnr, also a "
+                  "quarter, a half and twice it, --base-search]")
       ->check(CLI::Range(4u, 1u << 24));
   sub->add_option("--base-max-error", a->base_max_error,
                   "remeshing: no base collapse may leave an input vertex farther than this from "
@@ -80,12 +80,12 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
                   "never (SR input only)")
       ->capture_default_str();
   sub->add_option("--base-search", a->base_search,
-                  "under a byte budget, when the input is remeshed with the automatic base size "
-                  "and levels: also remesh to a quarter and a half of that base size at one "
-                  "level more (error bound 0.5 % unless --base-max-error is given) and to twice "
-                  "it at its levels, code each SR mesh and keep the file nearest the input (2-4x "
-                  "the remeshing time, each SR mesh coded and measured); off: the automatic base "
-                  "only")
+                  "under a byte budget or none (not --psnr), when the input is remeshed with the "
+                  "automatic base size and levels: also remesh to a quarter and a half of that "
+                  "base size at one level more (error bound 0.5 % unless --base-max-error is "
+                  "given) and to twice it at its levels, code each SR mesh and keep the file "
+                  "nearest the input (2-4x the remeshing time, each SR mesh coded and measured); "
+                  "off: the automatic base only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
   add_read_flags(sub, a->read);
@@ -94,7 +94,7 @@ void add_codec_options(CLI::App* sub, CodecArgs* a) {
       ->check(CLI::NonNegativeNumber);
 }
 
-Result<CodecInput> load_codec_input(const CodecArgs& a, bool budgeted) {
+Result<CodecInput> load_codec_input(const CodecArgs& a, bool searched) {
   auto border = parse_border_rule(a.border);
   if (!border) return border.error();
   auto policy = parse_remesh_policy(a.remesh);
@@ -110,7 +110,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a, bool budgeted) {
   remesh.crease_angle_degrees = *creases;
   remesh.evaluate = false;
   remesh.threads = a.threads;
-  auto in = load_sr_input(a.input, remesh, *policy, a.read, budgeted && a.base_search == "on");
+  auto in = load_sr_input(a.input, remesh, *policy, a.read, searched && a.base_search == "on");
   if (!in) return in.error();
   CodecInput out{std::move(in.value()), {}};
   EncodeOptions& o = out.encode;
@@ -135,7 +135,7 @@ Result<CodecInput> load_codec_input(const CodecArgs& a, bool budgeted) {
 Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const DistanceOptions& metric,
                                  const SurfaceIndex* input_index) {
   BestEncoding best;
-  const size_t count = o.max_bytes > 0 ? in.sr_meshes.size() : 1;
+  const size_t count = o.target_psnr > 0 ? 1 : in.sr_meshes.size();
   const bool measure = count > 1;
   std::optional<SurfaceIndex> own_index;
   if (measure) {

@@ -39,8 +39,9 @@ struct CodecInput {
   SrInput sr;
   EncodeOptions encode;
 };
-// `budgeted`: the command codes under a byte budget, where the base search applies.
-Result<CodecInput> load_codec_input(const CodecArgs& a, bool budgeted);
+// `searched`: the command codes under a byte budget or the whole stream (no PSNR target),
+// where the base search applies.
+Result<CodecInput> load_codec_input(const CodecArgs& a, bool searched);
 
 // What encode_best coded: the file and each SR mesh tried.
 struct BestEncoding {
@@ -58,8 +59,8 @@ struct BestEncoding {
   size_t chosen = 0;          // index into trials and into SrInput::sr_meshes
 };
 // Encodes the SR mesh of `in` with `o`. When `in` has more (the base search) and `o` has a
-// byte budget, encodes each of them too and keeps the file whose reconstruction comes
-// nearest the input: the larger PSNR of the symmetric surface distance with `metric`, which
+// byte budget or none (the whole stream; not a PSNR target, which is against each SR mesh),
+// encodes each of them too and keeps the file whose reconstruction comes nearest the input: the larger PSNR of the symmetric surface distance with `metric`, which
 // depends on the meshes, the sample count and the seed only, so the choice does not depend on
 // the threads; a tie keeps the earlier. `input_index`: the input's SurfaceIndex, if the caller
 // has it (else built here). An SR mesh whose fixed part exceeds the budget, or an alternative
