@@ -60,13 +60,14 @@ struct BestEncoding {
 };
 // Encodes the SR mesh of `in` with `o`. When `in` has more (the base search) and `o` has a
 // byte budget or none (the whole stream; not a PSNR target, which is against each SR mesh),
-// encodes each of them too and keeps the file whose reconstruction comes nearest the input: the larger PSNR of the symmetric surface distance with `metric`, which
-// depends on the meshes, the sample count and the seed only, so the choice does not depend on
-// the threads; a tie keeps the earlier. `input_index`: the input's SurfaceIndex, if the caller
-// has it (else built here). An SR mesh whose fixed part exceeds the budget, or an alternative
-// the encoder refuses, drops out (Trial::refused); when every one is over the budget, the error
-// is that of the smallest base (taken as the smallest fixed part: the base mesh is most of it);
-// any other error of the first SR mesh is returned as it is.
+// encodes each of them too and keeps the file whose reconstruction comes nearest the input: the
+// larger PSNR of the symmetric surface distance with `metric`, which depends on the meshes, the
+// sample count and the seed only, so the choice does not depend on the threads; a tie keeps the
+// earlier. `input_index`: the input's SurfaceIndex, if the caller has it (else built here). An SR
+// mesh whose fixed part exceeds the budget, or an alternative the encoder refuses, drops out
+// (Trial::refused); when every one is over the budget, the error is that of the smallest base
+// (taken as the smallest fixed part: the base mesh is most of it); any other error of the first SR
+// mesh is returned as it is.
 Result<BestEncoding> encode_best(const SrInput& in, EncodeOptions o, const DistanceOptions& metric,
                                  const SurfaceIndex* input_index = nullptr);
 // The measure encode and rd choose with: kMinDefaultSamples area samples a direction, whatever
