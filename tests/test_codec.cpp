@@ -456,9 +456,9 @@ TEST(BitplaneCoder, TruncationPointsDecodeTheirPassAndReportItsDistortion) {
   EXPECT_EQ(enc->truncation_points.back().bytes, enc->bytes.size());
 }
 
-// A budgeted mesh encoder stops coding a stream after some planes: the flushed stream must
-// decode those planes, report the same truncation points as the whole stream, and share its
-// bytes up to the last plane.
+// A budgeted mesh encoder stops coding a stream after some passes (here whole planes): the
+// flushed stream must decode those planes, report the same truncation points as the whole
+// stream, and share its bytes up to the last plane.
 TEST(BitplaneCoder, StreamStoppedEarlyIsAPrefixOfTheWholeOne) {
   const Sample s = make_sample(1, 3, 0.01);
   const QuantizerOptions q{.step = 2e-4};
@@ -513,9 +513,20 @@ TEST(BitplaneCoder, StreamCodedPassByPass) {
     EXPECT_EQ(encoder.next_pass(), passes - 1 - coded);
     const EncodedCoefficients part = encoder.finish();
     ASSERT_EQ(part.truncation_points.size(), size_t(1 + coded));
+    for (size_t i = 0; i < part.truncation_points.size(); ++i) {
+      const TruncationPoint &a = part.truncation_points[i], &b = whole->truncation_points[i];
+      EXPECT_EQ(a.plane, b.plane);
+      EXPECT_EQ(a.pass, b.pass);
+      EXPECT_EQ(a.distortion, b.distortion);
+      EXPECT_EQ(a.bytes, std::min<uint64_t>(b.bytes, part.bytes.size()));
+    }
     const TruncationPoint& last = part.truncation_points.back();
     EXPECT_EQ(last.pass, coded % 2 ? PassKind::kSignificance : PassKind::kRefinement);
-    EXPECT_EQ(last.distortion, whole->truncation_points[coded].distortion);
+    // Bytes emitted before the last pass are final (the coder holds back only a few).
+    const uint64_t shared =
+        std::min<uint64_t>(part.truncation_points[part.truncation_points.size() - 2].bytes,
+                           part.bytes.size() > 8 ? part.bytes.size() - 8 : 0);
+    EXPECT_TRUE(std::equal(part.bytes.begin(), part.bytes.begin() + shared, whole->bytes.begin()));
     auto dec = decode_coefficients(s.tree, part.bytes, q);
     ASSERT_TRUE(dec.ok());
     EXPECT_LE(squared_error(dec->coefficients, s.coefficients), last.distortion * 1.0233 + 1e-30);

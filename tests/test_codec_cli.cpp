@@ -296,9 +296,10 @@ TEST(CodecCli, BaseSearchKeepsTheSrMeshNearestTheInput) {
 // The base search at the budget's edges (elephant: its quarter base stops at the error bound
 // above half the base, so there is one smaller alternative, and one larger). A budget below the
 // codec's fixed part that the smaller base fits: coded with it, and refused with the search off;
-// below every fixed part, the message names the smallest. No budget, or an explicit base size: one
-// SR mesh. An explicit --base-max-error 0 leaves the smaller bases unbounded: their targets are met
-// exactly, so the half is remeshed too, and the larger base takes the same bound.
+// below every fixed part, the message names the smallest. A PSNR target, or an explicit base size:
+// one SR mesh. No budget (the whole stream): the search too, the nearest file kept. An explicit
+// --base-max-error 0 leaves the smaller bases unbounded: their targets are met exactly, so the
+// half is remeshed too, and the larger base takes the same bound.
 TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
   const std::string dir = testing::temp_dir(), input = sample_mesh("elephant.off");
   const auto encode = [&](std::vector<std::string> extra) {
@@ -342,7 +343,8 @@ TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
   // Without a budget (the whole stream) the search applies too: the nearest file is kept.
   const auto whole = encode({"--json"});
   ASSERT_EQ(whole.exit_code, 0) << whole.err;
-  const auto w = nlohmann::json::parse(whole.out)["base_search"];
+  const auto wj = nlohmann::json::parse(whole.out);
+  const auto& w = wj["base_search"];
   ASSERT_EQ(w.size(), 3u) << whole.out;
   size_t nearest = 0;
   for (size_t i = 0; i < w.size(); ++i) {
@@ -351,7 +353,10 @@ TEST(CodecCli, BaseSearchAtTheBudgetsEdges) {
       nearest = i;
   }
   EXPECT_TRUE(w[nearest]["chosen"].get<bool>()) << whole.out;
-  EXPECT_NE(nearest, 0u) << whole.out;  // twice the base comes nearer than the codec's own
+  EXPECT_EQ(nearest, 2u) << whole.out;  // twice the base: the highest floor
+  EXPECT_EQ(wj["base_vertices"], w[nearest]["base_vertices"]);
+  EXPECT_EQ(wj["bytes"], w[nearest]["bytes"]);
+  EXPECT_FALSE(wj["psnr_vs_sr_db"].is_null()) << whole.out;
   const auto unbounded = encode({"--bytes", "1300", "--base-max-error", "0", "--json"});
   ASSERT_EQ(unbounded.exit_code, 0) << unbounded.err;
   const auto u = nlohmann::json::parse(unbounded.out)["base_search"];

@@ -175,6 +175,39 @@ TEST(MeshCodec, BudgetedFileDecodesToTheEncodersReconstruction) {
   }
 }
 
+// Under a budget the encoder stops coding a stream where no allocation reaches (one nonempty
+// pass past its cut): against coding every stream whole and then cutting, the file has the same
+// size to within a chunk index's bytes and the same error to within 0.02 dB, over low to high
+// rates, with one stream and with patches (small border and patch streams), on both
+// transforms. Most files come out byte for byte the same (that is the rule's aim).
+TEST(MeshCodec, EarlyStopMatchesCodingTheWholeStreams) {
+  const uint64_t whole = full_encoding().file.size();
+  int same = 0, cases = 0;
+  for (int clusters : {1, 2})
+    for (WaveletTransform transform : {WaveletTransform::kLifted, WaveletTransform::kButterfly})
+      for (uint64_t budget :
+           {uint64_t{1200}, uint64_t{2500}, uint64_t{6000}, whole / 4, whole / 2, whole * 9 / 10}) {
+        EncodeOptions o;
+        o.segment.clusters = clusters;
+        o.transform = transform;
+        o.max_bytes = budget;
+        auto stopped = encode_mesh(sample().hierarchy, sample().positions, o);
+        o.code_streams_whole = true;
+        auto reference = encode_mesh(sample().hierarchy, sample().positions, o);
+        ASSERT_TRUE(stopped.ok() && reference.ok()) << budget;
+        ++cases;
+        if (stopped->file == reference->file) {
+          ++same;
+          continue;
+        }
+        const double a = psnr(stopped->reconstruction, sample().positions);
+        const double b = psnr(reference->reconstruction, sample().positions);
+        EXPECT_NEAR(a, b, 0.02) << clusters << " clusters, budget " << budget;
+        EXPECT_NEAR(double(stopped->file.size()), double(reference->file.size()), 16.0) << budget;
+      }
+  EXPECT_GE(same, cases * 3 / 4) << same << " of " << cases << " files the same";
+}
+
 // The automatic base precision (one encoding, a second one when the first guess is not the
 // choice) is close to the best fixed one and still decodes to the encoder's reconstruction.
 // With tangent weight 1 the allocation weighs every component alike, as the vertex PSNR does
@@ -830,7 +863,7 @@ TEST(MeshCodec, AutoTransformKeepsTheBetterCoding) {
   };
   auto whole = [](const EncodedMesh& e) {
     for (const StreamSummary& s : e.streams)
-      if (s.coded_bytes != s.full_bytes) return false;
+      if (s.stopped_early || s.coded_bytes != s.full_bytes) return false;
     return true;
   };
   std::map<bool, int> chosen;

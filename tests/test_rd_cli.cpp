@@ -162,9 +162,9 @@ TEST(RdCli, IrregularInputIsRemeshedOnceAndHasAFloor) {
 TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
   const std::string csv = temp_dir() + "/search.csv";
   for (const std::string search : {"on", "off"}) {
-    const auto r =
-        run_cli({"rd", testing::sample_mesh("elephant.off"), "--bpv", "4,16", "--clusters", "1",
-                 "--samples", "20000", "--base-search", search, "-o", csv, "--json"});
+    const auto r = run_cli({"rd", testing::sample_mesh("elephant.off"), "--bpv", "4,16", "--full",
+                            "--clusters", "1", "--samples", "20000", "--base-search", search, "-o",
+                            csv, "--json"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     const auto& meshes = j["base_search"];
@@ -196,11 +196,11 @@ TEST(RdCli, BaseSearchChoosesTheSrMeshPerRate) {
         EXPECT_EQ(row["base_vertices"], meshes[0]["base_vertices"]);
       } else if (row["param"] == "4") {
         EXPECT_EQ(row["base_vertices"], meshes[1]["base_vertices"]);
-      } else {  // 16 bits per input vertex: the larger base's lower floor pays (docs/rd.md)
-        EXPECT_EQ(row["base_vertices"], meshes[2]["base_vertices"]);
+      } else {  // 16 bits per input vertex and the whole stream: the larger base's higher floor
+        EXPECT_EQ(row["base_vertices"], meshes[2]["base_vertices"]) << row.dump();
       }
     }
-    EXPECT_EQ(rows, search == "on" ? 2u : 1u);
+    EXPECT_EQ(rows, search == "on" ? 3u : 2u);
     EXPECT_EQ(j["skipped"].size(), search == "on" ? 0u : 1u);
   }
   // Every rate below every SR mesh's fixed part: a usage error naming the budget.

@@ -337,7 +337,9 @@ void add_rd_command(CLI::App& app, CommandList& commands) {
   add_codec_options(sub, a.get());
   sub->add_option("--bpv", a->bpv, "srwave rates, bits per input vertex, comma-separated")
       ->capture_default_str();
-  sub->add_flag("--full", a->full, "also the whole stream (no budget)");
+  sub->add_flag("--full", a->full,
+                "also the whole stream (no budget; of the SR mesh whose whole stream comes "
+                "nearest the input, as encode without a budget)");
   sub->add_flag("--draco", a->draco, "also Draco (Edgebreaker, speed 0) on the input");
   sub->add_option("--draco-bits", a->draco_bits,
                   "Draco quantisation bits (1 to 24), comma-separated")

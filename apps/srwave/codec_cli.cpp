@@ -241,7 +241,7 @@ nlohmann::json stream_json(const StreamSummary& s) {
                       {"distortion", s.distortion}};
   if (s.stream < kBorderStream) j["patch"] = s.stream;
   if (s.cluster >= 0) j["cluster"] = s.cluster;
-  if (s.full_bytes) j["full_bytes"] = s.full_bytes;
+  if (s.full_bytes && !s.stopped_early) j["full_bytes"] = s.full_bytes;
   return j;
 }
 

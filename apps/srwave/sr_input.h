@@ -24,7 +24,7 @@ struct SrInput {
   TriMesh original;  // the file as read (and repaired, under --repair: ReadOptions::repair)
   // First the SR mesh (the input as it is, or remeshed with the codec's base), then the base
   // search's other remeshings, coded instead when one comes nearer the input under the byte
-  // budget (encode_best).
+  // budget or as the whole stream (encode_best; not under a PSNR target).
   std::vector<SrMesh> sr_meshes;
   const SrMesh& sr() const { return sr_meshes.front(); }
   bool remeshed = false;
@@ -65,8 +65,9 @@ CLI::Validator crease_angle_validator();
 // both with the remesher's error bound kDefaultBaseMaxError unless the user gave one (it keeps
 // the thin parts that a small base would give away, and may keep more vertices than the target).
 // At high rates the opposite holds: a base twice the codec's, at its levels, lowers the
-// remeshing floor and the finest coefficients' energy (it takes the codec's own bound). The
-// codec keeps the file that comes nearest the input (encode_best in codec_cli.h).
+// remeshing floor and the finest coefficients' energy (it takes the codec's own bound), and so
+// does the whole stream (no budget). The codec keeps the file that comes nearest the input
+// (encode_best in codec_cli.h).
 // Measured with `srwave rd` and the default options (ratio to Draco's bytes at its 8- / 10-bit
 // PSNR): camel 0.610 / 0.764 -> <= 0.298 / 0.725, homer 0.462 / 0.695 -> 0.334 / 0.630 (the
 // smaller bases); armadillo's 10-bit ratio 0.758 -> 0.648, elephant's 5.142 -> 1.720 (the

@@ -91,6 +91,9 @@ struct EncodeOptions {
   uint32_t reference_vertex_count = 0;  // vertices of the user's original mesh (bits per vertex)
   int threads = 0;                      // 0: all cores; results are the same for any count
   bool reconstruct = true;  // fill EncodedMesh::reconstruction (false: left empty, same file)
+  // Under a budget, code every stream whole before cutting (slower): the reference the encoder's
+  // early stop is measured against (docs/codec.md, step 6).
+  bool code_streams_whole = false;
 };
 
 // One coefficient stream of a file: the global levels, the patch borders, or one patch.
@@ -99,7 +102,8 @@ struct StreamSummary {
   uint32_t entries = 0;
   int cluster = -1;               // patches only
   uint64_t coded_bytes = 0;       // bytes written to the file
-  uint64_t full_bytes = 0;        // bytes of the whole stream (encoder only)
+  uint64_t full_bytes = 0;        // bytes the encoder coded (encoder only): the whole stream
+  bool stopped_early = false;     // unless the encoder stopped it for the budget (encoder only)
   double initial_distortion = 0;  // estimated weighted squared error with no data
   double distortion = 0;          // estimated after the coded bytes
 };

@@ -64,9 +64,9 @@ int balanced_normal_bits(double tangent_weight) {
 }
 
 BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                    std::span<const RdCurve> curves, const Allocation& a,
-                                    int64_t coefficient_room, const EncodedBase& current,
-                                    double tangent_weight, bool lifted,
+                                    std::span<const RdCurve> curves, bool streams_whole,
+                                    const Allocation& a, int64_t coefficient_room,
+                                    const EncodedBase& current, double tangent_weight, bool lifted,
                                     std::span<const int> position_bits,
                                     std::span<const int> normal_bits,
                                     std::vector<uint8_t>* chosen_bytes) {
@@ -82,7 +82,11 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
   // value alone is the plain Butterfly's.
   const double spread_gain = 2 * butterfly_synthesis_gain(h.levels());
   const double kept_gain = lifted ? butterfly_synthesis_gain(h.levels()) : 1.0;
-  const double gain = a.keeps_everything(curves) ? kept_gain : spread_gain;
+  // Whether an allocation keeps every stream whole (a truncated coding's end is a cut too).
+  auto keeps_everything = [&](const Allocation& x) {
+    return streams_whole && x.keeps_everything(curves);
+  };
+  const double gain = keeps_everything(a) ? kept_gain : spread_gain;
   const bool budgeted = coefficient_room != kNoCoefficientBudget;
   const double slope = a.taken.empty() ? INFINITY : a.taken.back().slope;
   const double tau2 = tangent_weight * tangent_weight;
@@ -161,8 +165,7 @@ BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d>
         return;
       }
       const Allocation left = allocate(curves, segments, uint64_t(room));
-      c.cost =
-          (left.keeps_everything(curves) ? kept_gain : spread_gain) * c.error + left.distortion;
+      c.cost = (keeps_everything(left) ? kept_gain : spread_gain) * c.error + left.distortion;
     } else {
       // No segment fits the budget: only the fixed part's size matters.
       c.cost = std::isfinite(slope) ? gain * c.error + slope * double(bytes) : double(bytes);

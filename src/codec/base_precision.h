@@ -44,11 +44,12 @@ struct BasePrecision {
 // returned if Draco codes no candidate, and when no candidate lowers the cost by more than
 // 0.1 dB of the file's distortion: another precision means coding every coefficient again).
 // `chosen_bytes`, if given, receives Draco's bytes of the choice when they were coded here
-// (else it is left empty).
+// (else it is left empty). `streams_whole`: every curve is its whole stream's (none was stopped
+// early for the budget); else an allocation that takes every coded byte still cuts a stream.
 BasePrecision choose_base_precision(const SrHierarchy& h, std::span<const Vec3d> positions,
-                                    std::span<const RdCurve> curves, const Allocation& a,
-                                    int64_t coefficient_room, const EncodedBase& current,
-                                    double tangent_weight, bool lifted,
+                                    std::span<const RdCurve> curves, bool streams_whole,
+                                    const Allocation& a, int64_t coefficient_room,
+                                    const EncodedBase& current, double tangent_weight, bool lifted,
                                     std::span<const int> position_bits,
                                     std::span<const int> normal_bits,
                                     std::vector<uint8_t>* chosen_bytes = nullptr);

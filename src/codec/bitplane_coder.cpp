@@ -522,6 +522,7 @@ int StreamEncoder::next_pass() const {
 }
 
 void StreamEncoder::code_pass() {
+  if (!s_) return;
   State& st = *s_;
   const int p = st.next;
   if (p < 0) return;
@@ -553,7 +554,7 @@ const EncodedCoefficients& StreamEncoder::coded() const {
   return s_->out;
 }
 
-// A stream stopped before its last plane is a prefix of the whole one: its flush pins every
+// A stream stopped before its last pass starts like the whole one: its flush pins every
 // pass coded so far whatever would follow, so each truncation point decodes as recorded.
 EncodedCoefficients StreamEncoder::finish() {
   State& st = *s_;

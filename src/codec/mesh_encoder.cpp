@@ -238,7 +238,7 @@ Status MeshEncoder::entropy_code(uint64_t max_bytes) {
     });
   };
   std::vector<int> passes(n, 0);
-  if (max_bytes == UINT64_MAX) {
+  if (max_bytes == UINT64_MAX || o_.code_streams_whole) {
     passes.assign(n, std::numeric_limits<int>::max());
     code(passes);
   } else {

@@ -30,7 +30,7 @@ struct CodedStream {
   const StreamLayout* layout = nullptr;
   EncodedCoefficients encoded;
   RdCurve curve;
-  bool all_planes = false;  // coded to its last plane (not stopped early for a budget)
+  bool all_planes = false;  // coded to its last pass (not stopped early for a budget)
 };
 
 class MeshEncoder {

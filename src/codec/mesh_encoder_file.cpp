@@ -164,6 +164,7 @@ Result<std::string> MeshEncoder::assemble(uint64_t budget, EncodedMesh* out, boo
         sum.cluster = id < segmentation_.patch_count() ? segmentation_.patch_cluster[id] : -1;
         sum.coded_bytes = allocation.stream_bytes(curves, static_cast<uint32_t>(s));
         sum.full_bytes = streams_[s].encoded.bytes.size();
+        sum.stopped_early = !streams_[s].all_planes;
         sum.initial_distortion = streams_[s].encoded.initial_distortion;
         sum.distortion = final_distortion[s];
         out->streams.push_back(sum);
@@ -182,7 +183,11 @@ Result<std::string> MeshEncoder::assemble(uint64_t budget, EncodedMesh* out, boo
 
 BasePrecision MeshEncoder::choose_base(uint64_t budget, bool* weighed) {
   std::vector<RdCurve> curves;
-  for (const CodedStream& s : streams_) curves.push_back(s.curve);
+  bool whole = true;
+  for (const CodedStream& s : streams_) {
+    curves.push_back(s.curve);
+    whole = whole && s.all_planes;
+  }
   const uint64_t fixed = fixed_bytes() + streams_.size() * (kChunkIndex + 2);
   const uint64_t coefficients =
       budget == UINT64_MAX ? UINT64_MAX : (budget > fixed ? budget - fixed : 0);
@@ -198,8 +203,9 @@ BasePrecision MeshEncoder::choose_base(uint64_t budget, bool* weighed) {
   *weighed = !a.taken.empty();
   const int64_t room =
       budget == UINT64_MAX ? kNoCoefficientBudget : int64_t(budget) - int64_t(fixed);
-  return choose_base_precision(input_h_, base_source(), curves, a, room, base_, tangent_weight_,
-                               lifted_, position_bits, normal_bits, &chosen_base_bytes_);
+  return choose_base_precision(input_h_, base_source(), curves, whole, a, room, base_,
+                               tangent_weight_, lifted_, position_bits, normal_bits,
+                               &chosen_base_bytes_);
 }
 
 void MeshEncoder::write_fixed_chunks() {
@@ -352,8 +358,9 @@ double weighted_error(const EncodedMesh& e, std::span<const Vec3d> positions,
 
 // Whether every stream of a file is whole (the budget did not cut it).
 bool whole_streams(const EncodedMesh& e) {
-  return std::all_of(e.streams.begin(), e.streams.end(),
-                     [](const StreamSummary& s) { return s.coded_bytes == s.full_bytes; });
+  return std::all_of(e.streams.begin(), e.streams.end(), [](const StreamSummary& s) {
+    return !s.stopped_early && s.coded_bytes == s.full_bytes;
+  });
 }
 
 // WaveletTransform::kAuto: both transforms coded, the better file kept. Which one is better
