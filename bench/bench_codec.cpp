@@ -281,6 +281,12 @@ void encode_mesh_benchmark(benchmark::State& state, bool reconstruct, int base_b
     }
   }
   set_mesh_counters(state, f);
+  // Bytes entropy coded in all (a budgeted encoder stops each stream past its cut).
+  if (last) {
+    uint64_t coded = 0;
+    for (const StreamSummary& s : last->streams) coded += s.full_bytes;
+    state.counters["coded_stream_bytes"] = static_cast<double>(coded);
+  }
   // Where the time goes (wall milliseconds per encode_mesh call).
   const auto per_encode = benchmark::Counter::kAvgIterations;
   state.counters["ms_base"] = benchmark::Counter(1e3 * sum.base, per_encode);

@@ -456,6 +456,25 @@ TEST(BitplaneCoder, TruncationPointsDecodeTheirPassAndReportItsDistortion) {
   EXPECT_EQ(enc->truncation_points.back().bytes, enc->bytes.size());
 }
 
+// A stream stopped early against the whole one: the same truncation points (bytes: up to the
+// flushed size), and the same bytes up to the start of its last `last_passes` passes (those
+// emitted before them are final: the coder holds back only a few).
+void expect_prefix_of_whole(const EncodedCoefficients& part, const EncodedCoefficients& whole,
+                            size_t last_passes) {
+  ASSERT_GT(part.truncation_points.size(), last_passes);
+  for (size_t i = 0; i < part.truncation_points.size(); ++i) {
+    const TruncationPoint &a = part.truncation_points[i], &b = whole.truncation_points[i];
+    EXPECT_EQ(a.plane, b.plane);
+    EXPECT_EQ(a.pass, b.pass);
+    EXPECT_EQ(a.distortion, b.distortion);
+    EXPECT_EQ(a.bytes, std::min<uint64_t>(b.bytes, part.bytes.size()));
+  }
+  const uint64_t shared = std::min<uint64_t>(
+      part.truncation_points[part.truncation_points.size() - 1 - last_passes].bytes,
+      part.bytes.size() > 8 ? part.bytes.size() - 8 : 0);
+  EXPECT_TRUE(std::equal(part.bytes.begin(), part.bytes.begin() + shared, whole.bytes.begin()));
+}
+
 // A budgeted mesh encoder stops coding a stream after some passes (here whole planes): the
 // flushed stream must decode those planes, report the same truncation points as the whole
 // stream, and share its bytes up to the last plane.
@@ -472,18 +491,7 @@ TEST(BitplaneCoder, StreamStoppedEarlyIsAPrefixOfTheWholeOne) {
     EXPECT_EQ(encoder.next_plane(), whole->planes - 1 - planes);
     const EncodedCoefficients part = encoder.finish();
     ASSERT_EQ(part.truncation_points.size(), size_t(1 + 2 * planes));
-    for (size_t i = 0; i < part.truncation_points.size(); ++i) {
-      const TruncationPoint &a = part.truncation_points[i], &b = whole->truncation_points[i];
-      EXPECT_EQ(a.plane, b.plane);
-      EXPECT_EQ(a.pass, b.pass);
-      EXPECT_EQ(a.distortion, b.distortion);
-      EXPECT_EQ(a.bytes, std::min<uint64_t>(b.bytes, part.bytes.size()));
-    }
-    // Bytes emitted before the last plane are final (the coder holds back only a few).
-    const uint64_t shared =
-        std::min<uint64_t>(part.truncation_points[part.truncation_points.size() - 3].bytes,
-                           part.bytes.size() > 8 ? part.bytes.size() - 8 : 0);
-    EXPECT_TRUE(std::equal(part.bytes.begin(), part.bytes.begin() + shared, whole->bytes.begin()));
+    expect_prefix_of_whole(part, *whole, 2);  // the last plane: two passes
     auto dec = decode_coefficients(s.tree, part.bytes, q);
     ASSERT_TRUE(dec.ok());
     EXPECT_GE(dec->complete_planes, planes);
@@ -513,20 +521,9 @@ TEST(BitplaneCoder, StreamCodedPassByPass) {
     EXPECT_EQ(encoder.next_pass(), passes - 1 - coded);
     const EncodedCoefficients part = encoder.finish();
     ASSERT_EQ(part.truncation_points.size(), size_t(1 + coded));
-    for (size_t i = 0; i < part.truncation_points.size(); ++i) {
-      const TruncationPoint &a = part.truncation_points[i], &b = whole->truncation_points[i];
-      EXPECT_EQ(a.plane, b.plane);
-      EXPECT_EQ(a.pass, b.pass);
-      EXPECT_EQ(a.distortion, b.distortion);
-      EXPECT_EQ(a.bytes, std::min<uint64_t>(b.bytes, part.bytes.size()));
-    }
+    expect_prefix_of_whole(part, *whole, 1);
     const TruncationPoint& last = part.truncation_points.back();
     EXPECT_EQ(last.pass, coded % 2 ? PassKind::kSignificance : PassKind::kRefinement);
-    // Bytes emitted before the last pass are final (the coder holds back only a few).
-    const uint64_t shared =
-        std::min<uint64_t>(part.truncation_points[part.truncation_points.size() - 2].bytes,
-                           part.bytes.size() > 8 ? part.bytes.size() - 8 : 0);
-    EXPECT_TRUE(std::equal(part.bytes.begin(), part.bytes.begin() + shared, whole->bytes.begin()));
     auto dec = decode_coefficients(s.tree, part.bytes, q);
     ASSERT_TRUE(dec.ok());
     EXPECT_LE(squared_error(dec->coefficients, s.coefficients), last.distortion * 1.0233 + 1e-30);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -206,6 +207,7 @@ TEST(MeshCodec, EarlyStopMatchesCodingTheWholeStreams) {
         EXPECT_NEAR(double(stopped->file.size()), double(reference->file.size()), 16.0) << budget;
       }
   EXPECT_GE(same, cases * 3 / 4) << same << " of " << cases << " files the same";
+  std::printf("early stop: %d of %d files the same as with the whole streams\n", same, cases);
 }
 
 // The automatic base precision (one encoding, a second one when the first guess is not the
